@@ -1,0 +1,62 @@
+"""A test bench for the IR sensors: one robot in a large empty arena and one target placed around it.
+
+Distances are from the robot's body surface to the target's nearest surface, headings are the robot's
+heading relative to the direction of the target (0 = the robot faces it), as in the measured table.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from mjsim.simulation import Simulation
+from mjsim.world import WorldConfig, build_world
+
+TARGETS = ("wall", "seed", "robot")
+BENCH_ARENA = 1.0  # m: other walls stay out of range of the robot measuring
+PARKED = (-0.35, -0.35)  # where targets not in use wait, out of range
+
+
+class IRBench:
+    """Place a wall, a seed or another robot in front of robot 0 and read its sensors.
+
+    Args:
+      target: "wall", "seed" or "robot".
+      rng: generator for the sensor gains and noise.
+      nominal: every gain 1 and no noise.
+    """
+
+    def __init__(self, target: str, rng: np.random.Generator, nominal: bool = False):
+        if target not in TARGETS:
+            raise ValueError(f"unknown target {target!r}; choose one of {', '.join(TARGETS)}")
+        self.target = target
+        config = WorldConfig(arena=BENCH_ARENA, robots=2 if target == "robot" else 1,
+                             seeds=1 if target == "seed" else 0, seed=int(rng.integers(2**31)))
+        self.world = build_world(config, rng)
+        self.sim = Simulation(self.world, rng, nominal_ir=nominal)
+        model = self.world.model
+        self.body_radius = self.world.robot_radius
+        self.band_radius = float(model.geom(self.world.robot_prefixes[0] + "reflecting_band").size[0])
+
+    def place(self, distance_mm: float, heading_deg: float) -> None:
+        """Put the target ``distance_mm`` from the body surface, the robot at ``heading_deg`` to it."""
+        d = distance_mm / 1000.0
+        heading = math.radians(heading_deg)
+        world = self.world
+        if self.target == "wall":
+            world.place_robot(0, world.half_side - self.body_radius - d, 0.0, heading)
+            return
+        world.place_robot(0, 0.0, 0.0, heading)
+        if self.target == "seed":
+            world.place_seed(0, self.body_radius + d + world.seed_radius, 0.0)
+        else:
+            world.place_robot(1, self.body_radius + d + self.band_radius, 0.0, math.pi)
+
+    def read(self, samples: int = 1) -> np.ndarray:
+        """``samples`` readings (samples, 8) of robot 0 with the world as placed."""
+        readings = []
+        for _ in range(samples):
+            self.sim.sense()
+            readings.append(self.sim.robots[0].proximity())
+        return np.array(readings)

@@ -1,0 +1,225 @@
+"""The Khepera's infrared proximity sensors: ray lobes, a response fitted to the real robot, noise.
+
+Each sensor is a camera in ``khepera.xml``; one ray per pixel of its ``resolution`` inside its ``fovy``
+makes the sensor's lobe. A ray that hits a surface at distance r (mm) with incidence cosine c adds
+
+    w * reflectance * c / (r + offset)^2
+
+to the sensor's irradiance E, where w is a Gaussian weight of the ray's angle off the sensor axis, scaled
+so that a flat white wall square to the axis at distance d gives E = 1 / (d + offset)^2 at long range.
+The reading is ``clip(scale * (gain * E - threshold) + noise, 0, 1023)``: the threshold makes the
+sharp fall to zero the real sensors show at 31 to 37 mm, the clip their saturation below about 17 mm.
+``scale``, ``threshold`` and ``offset`` are fitted to the median of the measured best readings in
+``mjsim/data/khepera_wall_response.csv`` for the lobe the model actually has; the spread of the
+per-sensor gains is fitted from the same table.
+
+Rays skip the robot's own parts (its body and band, wheels, arm, fingers) and visual meshes.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from mjsim import assets
+
+N_SENSORS = 8
+MAX_COUNT = 1023
+MAX_RANGE = 0.15  # m; beyond it even the reflecting band stays under the threshold
+#: Geom groups the rays see: 0 and 1 for the world and seeds, 3 for the robots' collision geoms.
+RAY_GROUPS = np.array([1, 1, 0, 1, 0, 0], dtype=np.uint8)
+FIT_RANGE_MM = (17.0, 37.0)
+
+
+@dataclass(frozen=True)
+class IRParameters:
+    """What the IR model takes beyond the fitted response. Every figure is a documented choice."""
+
+    lobe_sigma_deg: float = 25.0  # Gaussian width of the lobe's weights
+    noise_sd: float = 5.5  # counts; with the clip at 0 this gives mean about 2, sd about 3, half zeros
+    reflectance: dict = field(default_factory=lambda: {
+        "wall": 1.0,  # the measured response is against a white wall: the reference surface
+        "seed": 1.0,  # light, like the white reference wall
+        "robot": 0.3,  # dark plastic and circuit boards
+        "band": 25.0,  # the reflecting band: a robot at 45 mm reads like a wall at 25 mm (4-5 cm, the paper)
+        "floor": 0.3,
+    })
+
+
+@dataclass(frozen=True)
+class Lobe:
+    """Ray directions of one sensor in its camera frame (camera looks along -z) and their weights."""
+
+    directions: np.ndarray  # (n, 3), unit vectors
+    weights: np.ndarray  # (n,)
+
+    @property
+    def cos_off_axis(self) -> np.ndarray:
+        return -self.directions[:, 2]
+
+    @classmethod
+    def from_camera(cls, model: mujoco.MjModel, camera_id: int, sigma_deg: float) -> "Lobe":
+        width, height = (int(v) for v in model.cam_resolution[camera_id])
+        if width < 1 or height < 1:
+            raise ValueError(f"camera {model.camera(camera_id).name} has no resolution for its IR lobe")
+        half_h = math.tan(math.radians(model.cam_fovy[camera_id]) / 2)
+        half_w = half_h * width / height
+        u = ((np.arange(width) + 0.5) / width * 2 - 1) * half_w
+        v = ((np.arange(height) + 0.5) / height * 2 - 1) * half_h
+        uu, vv = np.meshgrid(u, v)
+        dirs = np.column_stack([uu.ravel(), vv.ravel(), -np.ones(uu.size)])
+        dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+        off_axis = np.arccos(np.clip(-dirs[:, 2], -1, 1))
+        weights = np.exp(-0.5 * (off_axis / math.radians(sigma_deg)) ** 2)
+        weights /= np.sum(weights * np.cos(off_axis) ** 3)
+        return cls(directions=dirs, weights=weights)
+
+    def flat_wall_irradiance(self, distance_mm: np.ndarray, offset_mm: float) -> np.ndarray:
+        """Irradiance from a white wall square to the axis at each distance (mm)."""
+        c = self.cos_off_axis[None, :]
+        r = np.asarray(distance_mm, float)[:, None] / c
+        return np.sum(self.weights * c / np.maximum(r + offset_mm, 1.0) ** 2, axis=1)
+
+
+def read_wall_table(path: Path = assets.WALL_RESPONSE_CSV) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The measured table: distances (mm), best readings (n, 8) and nominal-heading readings (n, 8)."""
+    with open(path, newline="") as f:
+        rows = [r for r in csv.reader(f) if r and not r[0].startswith("#")]
+    table = np.array(rows[1:], dtype=float)
+    return table[:, 0], table[:, 1:9], table[:, 9:17]
+
+
+@dataclass(frozen=True)
+class WallResponse:
+    """Reading = clip(scale * (gain * E - threshold), 0, 1023), with E from ``Lobe``."""
+
+    scale: float
+    threshold: float
+    offset_mm: float
+    gain_log_sd: float
+    rms_error: float  # counts, against the measured median over the fit range
+
+    def counts(self, irradiance: np.ndarray, gain: np.ndarray | float = 1.0) -> np.ndarray:
+        return np.clip(self.scale * (gain * irradiance - self.threshold), 0.0, MAX_COUNT)
+
+    @classmethod
+    def fit(cls, lobe: Lobe, path: Path = assets.WALL_RESPONSE_CSV) -> "WallResponse":
+        """Least-squares fit to the median over sensors of the best readings, 17 to 37 mm."""
+        distance, best, _ = read_wall_table(path)
+        keep = (distance >= FIT_RANGE_MM[0]) & (distance <= FIT_RANGE_MM[1])
+        d, target = distance[keep], np.median(best[keep], axis=1)
+        unsaturated = target < MAX_COUNT
+        fitted = None
+        for offset in np.arange(-8.0, 12.01, 0.25):
+            e = lobe.flat_wall_irradiance(d, offset)
+            for threshold in np.linspace(0.2, 1.5, 131) * e.min():  # about E at the far end
+                x = e[unsaturated] - threshold
+                scale = float(x @ target[unsaturated] / (x @ x))
+                if scale <= 0:
+                    continue
+                error = np.sqrt(np.mean((np.clip(scale * (e - threshold), 0, MAX_COUNT) - target) ** 2))
+                if fitted is None or error < fitted[0]:
+                    fitted = (error, scale, threshold, offset)
+        error, scale, threshold, offset = fitted
+        e = lobe.flat_wall_irradiance(d, offset)
+        gains = np.exp(np.linspace(-2.5, 2.5, 501))
+        log_gains = []
+        for s in range(N_SENSORS):
+            predicted = np.clip(scale * (gains[:, None] * e[None, :] - threshold), 0, MAX_COUNT)
+            log_gains.append(math.log(gains[np.argmin(np.sum((predicted - best[keep, s]) ** 2, axis=1))]))
+        return cls(scale=scale, threshold=threshold, offset_mm=float(offset),
+                   gain_log_sd=float(np.std(log_gains)), rms_error=float(error))
+
+
+class IRSensors:
+    """The 8 IR sensors of every robot in a world, read all at once at the robot's sensing rate.
+
+    Args:
+      world: the built world.
+      rng: the run's generator, for the per-sensor gains (drawn here) and the noise (at each read).
+      params: lobe width, noise and reflectances.
+      nominal: gain 1 for every sensor and no noise, for calibration against the measured curve.
+    """
+
+    def __init__(self, world, rng: np.random.Generator, params: IRParameters = IRParameters(),
+                 nominal: bool = False):
+        self.world = world
+        self.rng = rng
+        self.params = params
+        self.nominal = nominal
+        model = world.model
+        self._cams = np.array([[model.camera(f"{p}ir_{k}").id for k in range(N_SENSORS)]
+                               for p in world.robot_prefixes], dtype=int)
+        self.lobes = [Lobe.from_camera(model, int(c), params.lobe_sigma_deg) for c in self._cams[0]]
+        self.response = WallResponse.fit(self.lobes[2])
+        n = world.n_robots
+        self.gains = (np.ones((n, N_SENSORS)) if nominal
+                      else np.exp(rng.normal(0.0, self.response.gain_log_sd, size=(n, N_SENSORS))))
+        unknown = set(world.geom_surface) - set(params.reflectance)
+        if unknown:
+            raise ValueError(f"no reflectance for surfaces {sorted(unknown)}")
+        self._reflectance = np.array([params.reflectance[s] for s in world.geom_surface])
+        self._geom_robot = world.geom_robot
+        sizes = [len(lobe.weights) for lobe in self.lobes]
+        self._starts = np.concatenate([[0], np.cumsum(sizes)])
+        self._local_dirs = [lobe.directions for lobe in self.lobes]
+        self._weights = np.concatenate([lobe.weights for lobe in self.lobes])
+        self._sensor_of_ray = np.repeat(np.arange(N_SENSORS), sizes)
+        nray = int(self._starts[-1])
+        self._geomid = np.zeros(nray, dtype=np.int32)
+        self._dist = np.zeros(nray)
+        self._normal = np.zeros((nray, 3))
+        self._dirs = np.zeros((nray, 3))
+
+    def irradiance(self, robot: int) -> np.ndarray:
+        """The 8 irradiances of one robot, from rays cast now."""
+        model, data = self.world.model, self.world.data
+        body = int(self.world.robot_body_ids[robot])
+        geomid, dist, normal, dirs = self._geomid, self._dist, self._normal, self._dirs
+        for k in range(N_SENSORS):
+            cam = self._cams[robot, k]
+            a, b = self._starts[k], self._starts[k + 1]
+            np.matmul(self._local_dirs[k], data.cam_xmat[cam].reshape(3, 3).T, out=dirs[a:b])
+            mujoco.mj_multiRay(model, data, data.cam_xpos[cam], dirs[a:b].reshape(-1), RAY_GROUPS, 1, body,
+                               geomid[a:b], dist[a:b], normal[a:b].reshape(-1), b - a, MAX_RANGE)
+        own = np.flatnonzero((geomid >= 0) & (self._geom_robot[np.maximum(geomid, 0)] == robot))
+        for j in own:
+            origin = data.cam_xpos[self._cams[robot, self._sensor_of_ray[j]]]
+            geomid[j], dist[j], normal[j] = self._past_own_parts(origin, dirs[j], int(geomid[j]),
+                                                                 float(dist[j]), robot)
+        hit = geomid >= 0
+        incidence = np.abs(np.einsum("ij,ij->i", normal[hit], dirs[hit]))
+        r_mm = dist[hit] * 1000.0
+        contribution = (self._weights[hit] * self._reflectance[geomid[hit]] * incidence
+                        / np.maximum(r_mm + self.response.offset_mm, 1.0) ** 2)
+        return np.bincount(self._sensor_of_ray[hit], weights=contribution, minlength=N_SENSORS)
+
+    def _past_own_parts(self, origin, direction, geom, dist, robot):
+        """Continue a ray that hit the robot's own arm, fingers or wheels, as if they were transparent."""
+        model, data = self.world.model, self.world.data
+        travelled = 0.0
+        geomid = np.array([geom], dtype=np.int32)
+        normal = np.zeros(3)
+        for _ in range(4):
+            travelled += dist + 1e-6
+            point = origin + direction * travelled
+            dist = mujoco.mj_ray(model, data, point, direction, RAY_GROUPS, 1,
+                                 int(model.geom_bodyid[geomid[0]]), geomid, normal)
+            if geomid[0] < 0 or self._geom_robot[geomid[0]] != robot:
+                break
+        if geomid[0] < 0 or self._geom_robot[geomid[0]] == robot:
+            return -1, -1.0, np.zeros(3)
+        return geomid[0], travelled + dist, normal
+
+    def read(self) -> np.ndarray:
+        """Counts (n_robots, 8) as the real sensors would report them now: integers 0..1023."""
+        irradiance = np.array([self.irradiance(r) for r in range(self.world.n_robots)])
+        signal = self.response.counts(irradiance, self.gains)
+        if not self.nominal:
+            signal = signal + self.rng.normal(0.0, self.params.noise_sd, size=signal.shape)
+        return np.clip(np.rint(signal), 0, MAX_COUNT).astype(int)

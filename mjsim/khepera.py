@@ -1,0 +1,94 @@
+"""The Khepera-units interface to one simulated robot (``controllers.api.Khepera``).
+
+Reads come from the robot's simulated sensors only: the IR counts computed by ``mjsim.ir`` at the sensing
+rate, the wheel, arm and finger joint sensors, and the optical barrier rangefinder of ``khepera.xml``.
+Commands go to the robot's actuators, converted from Khepera units in ``mjsim.units``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mjsim import units
+
+MAX_SPEED = units.MAX_SPEED_UNITS
+BARRIER_MARGIN = 0.0005  # m: the beam counts as cut when it stops this much short of the far pad
+
+
+class Khepera:
+    """One robot of a world; ``proximity`` returns what was last written by ``set_proximity``."""
+
+    def __init__(self, world, index: int):
+        self.world = world
+        self.index = index
+        model, prefix = world.model, world.robot_prefixes[index]
+        self.prefix = prefix
+        self.units = units.KheperaUnits(wheel_radius=float(model.geom(prefix + "left_wheel").size[0]))
+
+        def actuator(name):
+            return model.actuator(prefix + name).id
+
+        def sensor(name):
+            return int(model.sensor_adr[model.sensor(prefix + name).id])
+
+        self._wheels = [actuator("left_wheel"), actuator("right_wheel")]
+        self._arm = actuator("arm_lift")
+        self._fingers = [actuator("left_finger"), actuator("right_finger")]
+        self._wheel_angles = [sensor("left_wheel_angle"), sensor("right_wheel_angle")]
+        self._arm_angle = sensor("arm_angle")
+        self._finger_openings = [sensor("left_finger_opening"), sensor("right_finger_opening")]
+        self._barrier = sensor("gripper_barrier")
+        finger_range = model.actuator_ctrlrange[self._fingers[0]]
+        self._finger_open, self._finger_closed = float(finger_range[1]), float(finger_range[0])
+        self._finger_middle = float(np.mean(finger_range))
+        self._proximity = np.zeros(8, dtype=int)
+        self._speed = (0, 0)
+        self.set_arm_position(self.arm_position())  # hold the arm where the world put it
+        self.set_fingers(self.fingers_closed())
+
+    # Sensing -----------------------------------------------------------------------------------------
+    def set_proximity(self, counts) -> None:
+        """Called by the simulation at the sensing rate with this robot's 8 counts."""
+        self._proximity = np.asarray(counts, dtype=int)
+
+    def proximity(self) -> list[int]:
+        return self._proximity.tolist()
+
+    def encoders(self) -> tuple[int, int]:
+        data = self.world.data.sensordata
+        left, right = (self.units.wheel_angle_to_pulses(data[a]) for a in self._wheel_angles)
+        return left, right
+
+    def arm_position(self) -> int:
+        return units.arm_angle_to_position(float(self.world.data.sensordata[self._arm_angle]))
+
+    def fingers_closed(self) -> bool:
+        openings = self.world.data.sensordata[self._finger_openings]
+        return bool(np.mean(openings) < self._finger_middle)
+
+    def object_in_gripper(self) -> bool:
+        """The beam from one pad reaches something nearer than the other pad."""
+        data = self.world.data.sensordata
+        gap = float(np.sum(data[self._finger_openings]))
+        distance = float(data[self._barrier])
+        return 0.0 <= distance < gap - BARRIER_MARGIN
+
+    # Commands ----------------------------------------------------------------------------------------
+    def set_speed(self, left: int, right: int) -> None:
+        left, right = (int(np.clip(round(v), -MAX_SPEED, MAX_SPEED)) for v in (left, right))
+        self._speed = (left, right)
+        ctrl = self.world.data.ctrl
+        ctrl[self._wheels[0]] = self.units.speed_to_wheel_rate(left)
+        ctrl[self._wheels[1]] = self.units.speed_to_wheel_rate(right)
+
+    def speed(self) -> tuple[int, int]:
+        """The last speed command, as the real robot reports it."""
+        return self._speed
+
+    def set_arm_position(self, position: int) -> None:
+        position = int(np.clip(round(position), units.ARM_MIN, units.ARM_DOWN))
+        self.world.data.ctrl[self._arm] = units.arm_position_to_angle(position)
+
+    def set_fingers(self, closed: bool) -> None:
+        target = self._finger_closed if closed else self._finger_open
+        self.world.data.ctrl[self._fingers] = target

@@ -1,0 +1,268 @@
+"""Build the experiment's world with MjSpec: a walled square arena, Kheperas and seeds at random places.
+
+The robot and the seed come from ``models/khepera.xml`` and ``models/seed.xml``; every size used here for
+placement is read from those files once they are compiled, so the MJCF stays the one source of geometry.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from mjsim import assets, units
+
+WALL_HEIGHT = 0.05  # m; the paper's walls are not described, 5 cm is a choice (higher than a Khepera's sensors)
+WALL_THICKNESS = 0.01
+ROBOT_CLEARANCE = 0.06  # m, centre of a robot to anything: its body plus the open fingers and a margin
+SEED_CLEARANCE = 0.012  # m, gap kept between a new seed and anything else when placing
+PLACEMENT_TRIES = 2000
+START_ARM_POSITION = 180  # arm up
+
+#: Surface kinds the IR model gives a reflectance to; ``World.geom_surface`` holds one per geom.
+SURFACES = ("wall", "seed", "robot", "band", "floor")
+
+
+class WorldError(ValueError):
+    """A world that cannot be built as asked; the message is one sentence for the user."""
+
+
+@dataclass(frozen=True)
+class WorldConfig:
+    """What a world holds. ``arena`` is the inner side of the square arena in metres."""
+
+    arena: float = 0.8
+    robots: int = 3
+    seeds: int = 20
+    seed: int = 0
+    timestep: float = 0.004
+
+    def check(self) -> None:
+        for name in ("robots", "seeds", "seed"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+                raise WorldError(f"{name} must be a whole number, not {value!r}.")
+        if self.robots < 1:
+            raise WorldError(f"A world needs at least one robot, not {self.robots}.")
+        if self.seeds < 0:
+            raise WorldError(f"The number of seeds cannot be negative ({self.seeds}).")
+        if not (isinstance(self.arena, (int, float)) and math.isfinite(self.arena)):
+            raise WorldError(f"The arena side must be a number of metres, not {self.arena!r}.")
+        if self.arena < 2 * ROBOT_CLEARANCE:
+            raise WorldError(
+                f"An arena of {self.arena:g} m is smaller than a robot needs ({2 * ROBOT_CLEARANCE:g} m).")
+        if not (0 < self.timestep <= 0.01):
+            raise WorldError(f"The timestep must be in (0, 0.01] s, not {self.timestep!r}.")
+
+
+@dataclass
+class World:
+    """A compiled world and what the rest of mjsim needs to find in it, by id."""
+
+    config: WorldConfig
+    spec: mujoco.MjSpec
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    robot_prefixes: list[str]
+    robot_body_ids: np.ndarray  # root body of each robot
+    seed_body_ids: np.ndarray
+    geom_surface: list[str]  # surface kind of every geom, one of SURFACES
+    geom_robot: np.ndarray  # index of the robot a geom belongs to, -1 for none
+    seed_radius: float
+    seed_height: float
+    robot_radius: float
+    half_side: float = field(init=False)
+
+    def __post_init__(self):
+        self.half_side = self.config.arena / 2
+
+    @property
+    def n_robots(self) -> int:
+        return len(self.robot_prefixes)
+
+    def seed_positions(self) -> np.ndarray:
+        """Positions (n, 3) of the seeds' frames (the middle of the bottom face when upright)."""
+        return self.data.xpos[self.seed_body_ids].copy()
+
+    def place_robot(self, robot: int, x: float, y: float, heading: float) -> None:
+        """Put a robot at rest at (x, y) facing ``heading`` (rad), arm and wheels as they are."""
+        self._place(self.robot_body_ids[robot], x, y, heading)
+
+    def place_seed(self, seed: int, x: float, y: float) -> None:
+        """Stand a seed upright and at rest at (x, y)."""
+        self._place(self.seed_body_ids[seed], x, y, 0.0)
+
+    def _place(self, body: int, x: float, y: float, heading: float) -> None:
+        joint = self.model.body_jntadr[body]
+        qadr, vadr = self.model.jnt_qposadr[joint], self.model.jnt_dofadr[joint]
+        self.data.qpos[qadr:qadr + 7] = [x, y, 0.0, *_quat_z(heading)]
+        self.data.qvel[vadr:vadr + 6] = 0.0
+        mujoco.mj_forward(self.model, self.data)
+
+    def robot_poses(self) -> np.ndarray:
+        """(n, 3): x, y and heading (rad) of every robot."""
+        xpos = self.data.xpos[self.robot_body_ids]
+        xmat = self.data.xmat[self.robot_body_ids].reshape(-1, 3, 3)
+        heading = np.arctan2(xmat[:, 1, 0], xmat[:, 0, 0])
+        return np.column_stack([xpos[:, 0], xpos[:, 1], heading])
+
+
+def _robot_spec() -> mujoco.MjSpec:
+    spec = mujoco.MjSpec.from_file(str(assets.ROBOT_XML))
+    # The IR sensors are cast by mjsim.ir (which skips the robot's own parts and knows surfaces);
+    # the plain-MuJoCo rangefinders would only cost time here.
+    for sensor in list(spec.sensors):
+        if sensor.name.startswith("ir_"):
+            spec.delete(sensor)
+    return spec
+
+
+def _add_arena(spec: mujoco.MjSpec, side: float) -> None:
+    world = spec.worldbody
+    span = side / 2 + WALL_THICKNESS
+    world.add_light(pos=[0, 0, 2.0], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+                    diffuse=[0.7, 0.7, 0.7], castshadow=False)
+    spec.add_texture(name="floor", type=mujoco.mjtTexture.mjTEXTURE_2D,
+                     builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, rgb1=[0.56, 0.56, 0.53],
+                     rgb2=[0.52, 0.52, 0.49], width=256, height=256)
+    floor_material = spec.add_material(name="floor", texuniform=True, texrepeat=[side / 0.1, side / 0.1])
+    floor_material.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "floor"
+    world.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[span, span, 0.05],
+                   material="floor")
+    half = side / 2 + WALL_THICKNESS / 2
+    long = side / 2 + WALL_THICKNESS
+    for name, pos, size in (
+        ("wall_north", [0, half, WALL_HEIGHT / 2], [long, WALL_THICKNESS / 2, WALL_HEIGHT / 2]),
+        ("wall_south", [0, -half, WALL_HEIGHT / 2], [long, WALL_THICKNESS / 2, WALL_HEIGHT / 2]),
+        ("wall_east", [half, 0, WALL_HEIGHT / 2], [WALL_THICKNESS / 2, long, WALL_HEIGHT / 2]),
+        ("wall_west", [-half, 0, WALL_HEIGHT / 2], [WALL_THICKNESS / 2, long, WALL_HEIGHT / 2]),
+    ):
+        world.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, pos=pos, size=size,
+                       rgba=[0.93, 0.93, 0.91, 1])
+
+
+class _Placer:
+    """Rejection sampling of discs that overlap nothing already placed and keep clear of the walls."""
+
+    def __init__(self, half_side: float, rng: np.random.Generator):
+        self.half_side = half_side
+        self.rng = rng
+        self.centres: list[tuple[float, float, float]] = []  # x, y, keep-out radius
+
+    def place(self, radius: float, what: str) -> tuple[float, float]:
+        limit = self.half_side - radius
+        if limit > 0:
+            for _ in range(PLACEMENT_TRIES):
+                x, y = self.rng.uniform(-limit, limit, size=2)
+                if all(math.hypot(x - cx, y - cy) >= radius + cr for cx, cy, cr in self.centres):
+                    self.centres.append((x, y, radius))
+                    return float(x), float(y)
+        raise WorldError(f"There is no room left in the arena for {what}; ask for fewer objects or a larger arena.")
+
+
+def _quat_z(angle: float) -> list[float]:
+    return [math.cos(angle / 2), 0.0, 0.0, math.sin(angle / 2)]
+
+
+def build_world(config: WorldConfig, rng: np.random.Generator | None = None) -> World:
+    """Build and compile the world ``config`` asks for.
+
+    Args:
+      config: arena side, numbers of robots and seeds, random seed and physics timestep.
+      rng: the run's random generator; made from ``config.seed`` when not given. Placement draws
+        from it, so the same generator state gives the same world.
+
+    Raises:
+      WorldError: for a request that cannot be met (no robot, negative counts, no room, tiny arena).
+    """
+    config.check()
+    rng = np.random.default_rng(config.seed) if rng is None else rng
+
+    robot_spec = _robot_spec()
+    seed_spec = mujoco.MjSpec.from_file(str(assets.SEED_XML))
+    probe = robot_spec.compile()
+    robot_radius = float(probe.geom("body").size[0])
+    seed_probe = seed_spec.compile()
+    seed_radius, seed_half_height = (float(v) for v in seed_probe.geom("seed").size[:2])
+
+    spec = mujoco.MjSpec()
+    spec.copy_during_attach = True  # the robot and seed specs are attached many times
+    spec.modelname = "khepera_arena"
+    spec.compiler.degree = False
+    spec.option.timestep = config.timestep
+    spec.option.integrator = robot_spec.option.integrator
+    spec.option.cone = robot_spec.option.cone
+    spec.option.impratio = robot_spec.option.impratio
+    spec.option.enableflags |= mujoco.mjtEnableBit.mjENBL_SLEEP
+    spec.visual.global_.offwidth = 1280
+    spec.visual.global_.offheight = 1280
+    spec.visual.quality.shadowsize = 0
+    spec.visual.quality.offsamples = 0
+    spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
+    spec.visual.headlight.diffuse = [0.5, 0.5, 0.5]
+    spec.stat.extent = config.arena
+    spec.stat.center = [0, 0, 0]
+    _add_arena(spec, config.arena)
+
+    placer = _Placer(config.arena / 2, rng)
+    prefixes = []
+    for i in range(config.robots):
+        x, y = placer.place(ROBOT_CLEARANCE, f"robot {i + 1} of {config.robots}")
+        heading = rng.uniform(-math.pi, math.pi)
+        frame = spec.worldbody.add_frame(pos=[x, y, 0.0], quat=_quat_z(heading))
+        prefix = f"robot{i}/"
+        spec.attach(robot_spec, prefix=prefix, frame=frame)
+        prefixes.append(prefix)
+    for i in range(config.seeds):
+        x, y = placer.place(seed_radius + SEED_CLEARANCE, f"seed {i + 1} of {config.seeds}")
+        frame = spec.worldbody.add_frame(pos=[x, y, 0.0], quat=_quat_z(rng.uniform(-math.pi, math.pi)))
+        spec.attach(seed_spec, prefix=f"seed{i}/", frame=frame)
+    for i in range(config.seeds):
+        spec.body(f"seed{i}/seed").sleep = mujoco.mjtSleepPolicy.mjSLEEP_INIT
+
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    for prefix in prefixes:
+        _start_pose(model, data, prefix)
+    mujoco.mj_forward(model, data)
+
+    robot_body_ids = np.array([model.body(p + "khepera").id for p in prefixes], dtype=int)
+    seed_body_ids = np.array([model.body(f"seed{i}/seed").id for i in range(config.seeds)], dtype=int)
+    geom_surface, geom_robot = _classify_geoms(model, robot_body_ids, set(seed_body_ids.tolist()))
+    return World(config=config, spec=spec, model=model, data=data, robot_prefixes=prefixes,
+                 robot_body_ids=robot_body_ids, seed_body_ids=seed_body_ids, geom_surface=geom_surface,
+                 geom_robot=geom_robot, seed_radius=seed_radius, seed_height=2 * seed_half_height,
+                 robot_radius=robot_radius)
+
+
+def _start_pose(model: mujoco.MjModel, data: mujoco.MjData, prefix: str) -> None:
+    """Arm up and fingers open, as a Khepera starts an experiment (the MJCF's zero pose is arm down)."""
+    data.qpos[model.joint(prefix + "arm_lift").qposadr[0]] = units.arm_position_to_angle(START_ARM_POSITION)
+    for finger in ("left_finger", "right_finger"):
+        joint = model.joint(prefix + finger)
+        data.qpos[joint.qposadr[0]] = joint.range[1]
+    arm = model.actuator(prefix + "arm_lift")
+    data.ctrl[arm.id] = data.qpos[model.joint(prefix + "arm_lift").qposadr[0]]
+    if model.actuator_actadr[arm.id] >= 0:  # a filtered actuator starts at its target too
+        data.act[model.actuator_actadr[arm.id]] = data.ctrl[arm.id]
+
+
+def _classify_geoms(model: mujoco.MjModel, robot_body_ids: np.ndarray, seed_body_ids: set[int]):
+    root_to_robot = {int(b): i for i, b in enumerate(robot_body_ids)}
+    surface, owner = [], np.full(model.ngeom, -1, dtype=int)
+    for g in range(model.ngeom):
+        body = int(model.geom_bodyid[g])
+        robot = root_to_robot.get(int(model.body_rootid[body]), -1)
+        owner[g] = robot
+        name = model.geom(g).name
+        if robot >= 0:
+            surface.append("band" if name.endswith("reflecting_band") else "robot")
+        elif body in seed_body_ids:
+            surface.append("seed")
+        elif model.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE:
+            surface.append("floor")
+        else:
+            surface.append("wall")
+    return surface, owner

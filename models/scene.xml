@@ -1,0 +1,57 @@
+<!-- One Khepera and a few seeds in the paper's 80 x 80 cm walled arena. -->
+<mujoco model="khepera scene">
+  <include file="khepera.xml"/>
+
+  <option timestep="0.004">
+    <flag sleep="enable"/>
+  </option>
+
+  <statistic center="0 0 0.05" extent="0.5"/>
+
+  <visual>
+    <headlight diffuse="0.6 0.6 0.6" ambient="0.3 0.3 0.3" specular="0 0 0"/>
+    <global azimuth="120" elevation="-35" offwidth="1280" offheight="960"/>
+    <quality shadowsize="0" offsamples="0"/>
+  </visual>
+
+  <default>
+    <default class="arena_wall">
+      <geom type="box" rgba="0.92 0.92 0.90 1"/>
+    </default>
+    <default class="scene_seed">
+      <geom type="cylinder" size="0.008 0.0125" mass="0.003" rgba="0.82 0.62 0.36 1"
+        friction="0.5 0.005 0.0001" priority="1" solref="0.01 1" solimp="0.95 0.99 0.001"/>
+    </default>
+  </default>
+
+  <asset>
+    <texture type="2d" name="floor" builtin="checker" mark="edge" rgb1="0.55 0.55 0.52" rgb2="0.50 0.50 0.47"
+      markrgb="0.4 0.4 0.4" width="300" height="300"/>
+    <material name="floor" texture="floor" texuniform="true" texrepeat="10 10"/>
+  </asset>
+
+  <worldbody>
+    <light pos="0 0 1.5" dir="0 0 -1" directional="true"/>
+    <geom name="floor" size="0 0 0.05" type="plane" material="floor"/>
+    <geom name="wall_north" class="arena_wall" size="0.41 0.01 0.025" pos="0 0.41 0.025"/>
+    <geom name="wall_south" class="arena_wall" size="0.41 0.01 0.025" pos="0 -0.41 0.025"/>
+    <geom name="wall_east" class="arena_wall" size="0.01 0.41 0.025" pos="0.41 0 0.025"/>
+    <geom name="wall_west" class="arena_wall" size="0.01 0.41 0.025" pos="-0.41 0 0.025"/>
+    <body name="seed_0" pos="0.12 0.0 0">
+      <freejoint/>
+      <geom class="scene_seed" pos="0 0 0.0125"/>
+    </body>
+    <body name="seed_1" pos="0.2 0.15 0">
+      <freejoint/>
+      <geom class="scene_seed" pos="0 0 0.0125"/>
+    </body>
+    <body name="seed_2" pos="-0.15 0.22 0">
+      <freejoint/>
+      <geom class="scene_seed" pos="0 0 0.0125"/>
+    </body>
+    <body name="seed_3" pos="-0.25 -0.2 0">
+      <freejoint/>
+      <geom class="scene_seed" pos="0 0 0.0125"/>
+    </body>
+  </worldbody>
+</mujoco>
