@@ -24,6 +24,8 @@
         </default>
         <!-- Wheels, skids and fingers touch the world (bit 1), never another robot. Their priority makes
              their own friction count in a contact (MuJoCo otherwise takes the larger of the two). -->
+        <!-- The tyre is an O-ring: its contact is a thin line, so the collision cylinder is 0.6 mm wide
+             (a wider one scrubs when turning in place and turns 5 % slow). -->
         <default class="wheel_collision">
           <geom type="cylinder" contype="0" conaffinity="1" friction="1.0 0.005 0.0001" condim="3" priority="1"/>
         </default>
@@ -97,13 +99,13 @@
 
       <body name="left_wheel" pos="0 0.0265 0.00765">
         <joint name="left_wheel" type="hinge" axis="0 1 0"/>
-        <geom name="left_wheel" class="wheel_collision" size="0.00765 0.001" quat="0.7071068 0.7071068 0 0"
+        <geom name="left_wheel" class="wheel_collision" size="0.00765 0.0003" quat="0.7071068 0.7071068 0 0"
           mass="0.003"/>
         <geom class="visual" mesh="wheel" material="rubber"/>
       </body>
       <body name="right_wheel" pos="0 -0.0265 0.00765">
         <joint name="right_wheel" type="hinge" axis="0 1 0"/>
-        <geom name="right_wheel" class="wheel_collision" size="0.00765 0.001" quat="0.7071068 0.7071068 0 0"
+        <geom name="right_wheel" class="wheel_collision" size="0.00765 0.0003" quat="0.7071068 0.7071068 0 0"
           mass="0.003"/>
         <geom class="visual" mesh="wheel" material="rubber"/>
       </body>

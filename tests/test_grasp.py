@@ -1,0 +1,80 @@
+"""A seed picked up, carried and put down by the fingers, in contact dynamics only."""
+
+import math
+
+import numpy as np
+import pytest
+
+from conftest import warnings_of
+from mjsim import WorldConfig, build_world
+from mjsim.simulation import Simulation
+
+
+def seed_tilt(world):
+    axis = world.data.xmat[world.seed_body_ids[0]].reshape(3, 3)[:, 2]
+    return math.degrees(math.acos(min(1.0, axis[2])))
+
+
+@pytest.mark.parametrize("heading", [0.0, 1.2])
+def test_pick_up_carry_and_put_down_a_seed(rng, heading):
+    world = build_world(WorldConfig(arena=1.2, robots=1, seeds=1), rng)
+    assert world.model.neq == 0  # nothing but contact can hold the seed
+    x0, y0 = -0.3, -0.1
+    world.place_robot(0, x0, y0, heading)
+    ahead = np.array([math.cos(heading), math.sin(heading)])
+    world.place_seed(0, *(np.array([x0, y0]) + 0.075 * ahead))
+    sim = Simulation(world, rng)
+    robot = sim.robots[0]
+    seed_body = world.seed_body_ids[0]
+
+    robot.set_arm_position(255)
+    robot.set_fingers(False)
+    sim.run(1.0)
+    robot.set_speed(2, 2)
+    for _ in range(200):
+        sim.tick()
+        if robot.object_in_gripper():
+            break
+    assert robot.object_in_gripper()
+    robot.set_speed(0, 0)
+    robot.set_fingers(True)
+    sim.run(0.5)
+    assert robot.fingers_closed()
+    robot.set_arm_position(180)
+    sim.run(1.0)
+    assert world.data.xpos[seed_body][2] > 0.010  # lifted at least 10 mm off the floor
+
+    start = world.robot_poses()[0]
+    lowest = math.inf
+    path = 0.0
+    last = start[:2]
+    for left, right, duration in ((10, 10, 1.0), (10, 6, 1.0), (10, 10, 0.6)):
+        robot.set_speed(left, right)
+        for _ in range(int(duration / 0.02)):
+            sim.tick()
+            lowest = min(lowest, world.data.xpos[seed_body][2])
+            here = world.robot_poses()[0][:2]
+            path += np.linalg.norm(here - last)
+            last = here
+    assert path >= 0.20
+    assert lowest > 0.010  # carried all the way
+    assert abs(world.robot_poses()[0][2] - start[2]) > math.radians(20)  # it turned
+
+    robot.set_speed(0, 0)
+    sim.run(0.3)
+    robot.set_arm_position(255)
+    sim.run(1.0)
+    robot.set_fingers(False)
+    sim.run(0.5)
+    put_down = world.data.xpos[seed_body][:2].copy()
+    robot.set_speed(-5, -5)
+    sim.run(1.0)
+    robot.set_speed(0, 0)
+    robot.set_arm_position(180)
+    sim.run(1.0)
+    assert world.data.xpos[seed_body][2] == pytest.approx(0.0, abs=0.001)  # on the floor
+    assert seed_tilt(world) < 5  # upright
+    assert np.linalg.norm(world.data.xpos[seed_body][:2] - put_down) < 0.01  # where it was put
+    robot_xy = world.robot_poses()[0][:2]
+    assert np.linalg.norm(robot_xy - np.array([x0, y0])) > 0.1
+    assert warnings_of(world.data) == {}
