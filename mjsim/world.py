@@ -14,7 +14,7 @@ import numpy as np
 
 from mjsim import assets, units
 
-WALL_HEIGHT = 0.05  # m; the paper's walls are not described, 5 cm is a choice (higher than a Khepera's sensors)
+WALL_HEIGHT = 0.03  # m; not given in the paper: above the IR sensors, below a carried seed (a choice)
 WALL_THICKNESS = 0.01
 ROBOT_CLEARANCE = 0.06  # m, centre of a robot to anything: its body plus the open fingers and a margin
 SEED_CLEARANCE = 0.012  # m, gap kept between a new seed and anything else when placing
@@ -37,7 +37,7 @@ class WorldConfig:
     robots: int = 3
     seeds: int = 20
     seed: int = 0
-    timestep: float = 0.004
+    timestep: float = 0.005
 
     def check(self) -> None:
         for name in ("robots", "seeds", "seed"):
@@ -68,15 +68,22 @@ class World:
     robot_prefixes: list[str]
     robot_body_ids: np.ndarray  # root body of each robot
     seed_body_ids: np.ndarray
+    seed_geom_ids: np.ndarray
     geom_surface: list[str]  # surface kind of every geom, one of SURFACES
     geom_robot: np.ndarray  # index of the robot a geom belongs to, -1 for none
     seed_radius: float
     seed_height: float
     robot_radius: float
     half_side: float = field(init=False)
+    initial_qpos: np.ndarray = field(init=False)
+    initial_ctrl: np.ndarray = field(init=False)
+    initial_act: np.ndarray = field(init=False)
 
     def __post_init__(self):
         self.half_side = self.config.arena / 2
+        self.initial_qpos = self.data.qpos.copy()
+        self.initial_ctrl = self.data.ctrl.copy()
+        self.initial_act = self.data.act.copy()
 
     @property
     def n_robots(self) -> int:
@@ -85,6 +92,14 @@ class World:
     def seed_positions(self) -> np.ndarray:
         """Positions (n, 3) of the seeds' frames (the middle of the bottom face when upright)."""
         return self.data.xpos[self.seed_body_ids].copy()
+
+    def reset(self) -> None:
+        """Back to the state right after building: same layout, everything at rest, time 0."""
+        mujoco.mj_resetData(self.model, self.data)
+        self.data.qpos[:] = self.initial_qpos
+        self.data.ctrl[:] = self.initial_ctrl
+        self.data.act[:] = self.initial_act
+        mujoco.mj_forward(self.model, self.data)
 
     def place_robot(self, robot: int, x: float, y: float, heading: float) -> None:
         """Put a robot at rest at (x, y) facing ``heading`` (rad), arm and wheels as they are."""
@@ -230,9 +245,11 @@ def build_world(config: WorldConfig, rng: np.random.Generator | None = None) -> 
 
     robot_body_ids = np.array([model.body(p + "khepera").id for p in prefixes], dtype=int)
     seed_body_ids = np.array([model.body(f"seed{i}/seed").id for i in range(config.seeds)], dtype=int)
+    seed_geom_ids = np.array([model.geom(f"seed{i}/seed").id for i in range(config.seeds)], dtype=int)
     geom_surface, geom_robot = _classify_geoms(model, robot_body_ids, set(seed_body_ids.tolist()))
     return World(config=config, spec=spec, model=model, data=data, robot_prefixes=prefixes,
-                 robot_body_ids=robot_body_ids, seed_body_ids=seed_body_ids, geom_surface=geom_surface,
+                 robot_body_ids=robot_body_ids, seed_body_ids=seed_body_ids,
+                 seed_geom_ids=seed_geom_ids, geom_surface=geom_surface,
                  geom_robot=geom_robot, seed_radius=seed_radius, seed_height=2 * seed_half_height,
                  robot_radius=robot_radius)
 

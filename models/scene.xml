@@ -2,7 +2,7 @@
 <mujoco model="khepera scene">
   <include file="khepera.xml"/>
 
-  <option timestep="0.004">
+  <option timestep="0.005">
     <flag sleep="enable"/>
   </option>
 

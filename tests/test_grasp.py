@@ -48,7 +48,7 @@ def test_pick_up_carry_and_put_down_a_seed(rng, heading):
     lowest = math.inf
     path = 0.0
     last = start[:2]
-    for left, right, duration in ((10, 10, 1.0), (10, 6, 1.0), (10, 10, 0.6)):
+    for left, right, duration in ((10, 10, 1.0), (10, 6, 1.0), (10, 10, 1.0)):
         robot.set_speed(left, right)
         for _ in range(int(duration / 0.02)):
             sim.tick()

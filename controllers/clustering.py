@@ -1,0 +1,323 @@
+"""Martinoli and Mondada's clustering controller: a subsumption architecture of seven behaviours.
+
+Layer 0, *avoiding deadlock*, suppresses everything else when the wheels are commanded but the encoders
+do not move, or when discrimination does not settle in time: the robot backs off and rotates.
+Layer 1 switches among *searching* (straight ahead until one of the 6 front sensors notices something),
+*discriminating* (a wobble that samples the front sensors over several headings and time steps),
+*obstacle avoidance* (a Braitenberg-3c-like network), *moving back* (watching the back sensors),
+*picking up the seed* and *dropping the seed* next to the one found, each ending with a turn of about
+180 degrees and a new search (section 2.1.2 of the paper).
+
+The controller sees only ``controllers.api.Khepera``. Every threshold, speed and duration is a field of
+``ClusteringParameters``. Each behaviour is a generator that issues commands and yields once a control
+step; layer 0 may replace the running behaviour at any step.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Iterator
+
+import numpy as np
+
+from controllers.api import ARM_DOWN, ARM_UP, Khepera
+
+FRONT = (0, 1, 2, 3, 4, 5)
+CENTRAL = (2, 3)
+BACK = (6, 7)
+PULSES_PER_MM = 12.0
+
+
+@dataclass(frozen=True)
+class ClusteringParameters:
+    """Thresholds in IR counts (0..1023), speeds in pulses per 10 ms, times in s, distances in mm."""
+
+    control_period: float = 0.02  # s between calls
+    search_speed: int = 10  # about 80 mm/s, the paper's mean speed
+    notice_threshold: int = 50  # any front sensor above it: something is there
+    # Discriminating: approach slowly, steering towards the object, until both central sensors are
+    # above ``central_threshold``; then wobble left, right and back, sampling every step. A sample
+    # with both centrals above it and a lateral (1 or 4) above ``lateral_threshold`` is "wide";
+    # at least ``wide_share`` of wide samples make an obstacle, fewer a seed.
+    approach_speed: int = 3
+    approach_steer: float = 2.0
+    approach_limit_mm: float = 40.0
+    central_threshold: int = 900
+    lateral_threshold: int = 200
+    wide_share: float = 0.15
+    wobble_speed: int = 4
+    wobble_angle_deg: float = 30.0
+    discrimination_timeout: float = 6.0  # layer 0 takes over if no decision by then
+    # Obstacle avoidance (Braitenberg 3c): a base speed and weights on the front sensors.
+    avoid_speed: int = 6
+    avoid_gain: float = 14.0  # speed units per unit of normalised reading
+    avoid_clear_threshold: int = 30  # all front sensors below it ...
+    avoid_clear_time: float = 0.3  # ... this long: avoidance is over
+    avoid_max_time: float = 4.0
+    # Moving back, picking up and dropping.
+    back_speed: int = 4
+    back_obstacle_threshold: int = 200  # a back sensor above it stops moving back
+    pickup_back_mm: float = 15.0
+    pickup_forward_speed: int = 2
+    pickup_forward_limit_mm: float = 35.0
+    drop_back_mm: float = 22.0
+    arm_time: float = 0.9  # the arm travels between up and down in this time
+    finger_time: float = 0.4
+    # Turning about 180 degrees on the spot, counted with the encoders.
+    turn_speed: int = 5
+    turn_angle_deg: float = 180.0
+    turn_jitter_deg: float = 30.0  # the turn is drawn uniformly within +- this
+    wheel_base_mm: float = 53.0  # the Khepera's, used to turn encoder counts into angles
+    # Layer 0: avoiding deadlock.
+    stuck_time: float = 1.0  # wheels commanded but not turning this long: stuck
+    stuck_fraction: float = 0.2  # of the commanded travel
+    escape_back_time: float = 0.6
+    escape_turn_time: tuple[float, float] = (0.4, 1.2)  # drawn uniformly
+    escape_speed: int = 6
+
+    def steps(self, seconds: float) -> int:
+        return max(1, int(round(seconds / self.control_period)))
+
+
+class ClusteringController:
+    """One robot's program. ``rng`` stands for the robot's own random source (turn jitter, escapes)."""
+
+    def __init__(self, rng: np.random.Generator, params: ClusteringParameters = ClusteringParameters()):
+        self.p = params
+        self.rng = rng
+        self.carrying = False
+        self.behaviour_name = "searching"
+        self._behaviour: Iterator | None = None
+        self._last_encoders: tuple[int, int] | None = None
+        self._commanded = [0, 0]
+        self._stuck_window: list[tuple[float, float]] = []
+        self.decisions: list[str] = []  # what each discrimination concluded, for studies
+        self._steps = 0
+        self._discrimination_started: int | None = None
+
+    # Arbitration -------------------------------------------------------------------------------------
+    def step(self, robot: Khepera, time: float) -> None:
+        self._steps += 1
+        if self._deadlocked(robot) or self._discrimination_timed_out():
+            self._start("avoiding deadlock", self._avoid_deadlock(robot))
+        if self._behaviour is None:
+            self._start("searching", self._search(robot))
+        try:
+            next(self._behaviour)
+        except StopIteration:
+            self._behaviour = None
+            self.behaviour_name = "searching"
+
+    def _start(self, name: str, behaviour: Iterator) -> None:
+        self._discrimination_started = None
+        self.behaviour_name = name
+        self._behaviour = behaviour
+        self._stuck_window.clear()
+
+    def _drive(self, robot: Khepera, left: float, right: float) -> None:
+        self._commanded = [int(round(left)), int(round(right))]
+        robot.set_speed(*self._commanded)
+
+    # Layer 0 -------------------------------------------------------------------------------------------
+    def _discrimination_timed_out(self) -> bool:
+        if self.behaviour_name != "discriminating":
+            self._discrimination_started = None
+            return False
+        if self._discrimination_started is None:
+            self._discrimination_started = self._steps
+        if self._steps - self._discrimination_started > self.p.steps(self.p.discrimination_timeout):
+            self.decisions.append("timeout")
+            return True
+        return False
+
+    def _deadlocked(self, robot: Khepera) -> bool:
+        """Wheels commanded but the encoders barely moving for ``stuck_time``."""
+        encoders = robot.encoders()
+        if self._last_encoders is not None and self.behaviour_name != "avoiding deadlock":
+            moved = sum(abs(a - b) for a, b in zip(encoders, self._last_encoders))
+            expected = sum(abs(c) for c in self._commanded) * self.p.control_period * 100.0
+            self._stuck_window.append((moved, expected))
+            window = self._stuck_window[-self.p.steps(self.p.stuck_time):]
+            self._stuck_window = window
+            total_expected = sum(e for _, e in window)
+            if (len(window) == self.p.steps(self.p.stuck_time) and total_expected > 0
+                    and sum(m for m, _ in window) < self.p.stuck_fraction * total_expected):
+                self._last_encoders = encoders
+                return True
+        self._last_encoders = encoders
+        return False
+
+    def _avoid_deadlock(self, robot: Khepera):
+        p = self.p
+        self._drive(robot, -p.escape_speed, -p.escape_speed)
+        for _ in range(p.steps(p.escape_back_time)):
+            if max(robot.proximity()[i] for i in BACK) > p.back_obstacle_threshold:
+                break
+            yield
+        side = 1 if self.rng.random() < 0.5 else -1
+        self._drive(robot, side * p.escape_speed, -side * p.escape_speed)
+        yield from self._wait(self.rng.uniform(*p.escape_turn_time))
+        self._drive(robot, 0, 0)
+
+    # Layer 1 -------------------------------------------------------------------------------------------
+    def _search(self, robot: Khepera):
+        p = self.p
+        if robot.arm_position() < ARM_UP - 5 or robot.arm_position() > ARM_UP + 5:
+            robot.set_arm_position(ARM_UP)
+        while True:
+            if max(robot.proximity()[i] for i in FRONT) > p.notice_threshold:
+                self.behaviour_name = "discriminating"
+                yield from self._discriminate(robot)
+                return
+            self._drive(robot, p.search_speed, p.search_speed)
+            yield
+
+    def _discriminate(self, robot: Khepera):
+        """Approach, wobble, then call the object a seed or an obstacle (the paper's rule, many samples).
+
+        Whenever both central sensors are above ``central_threshold``, the lateral pair (1 and 4) is
+        checked at the same moment: a large object (wall, robot, array of seeds) lights them too, a
+        single seed does not. The share of such samples with active laterals decides.
+        """
+        p = self.p
+        start = robot.encoders()
+        while True:  # approach, steering towards the object
+            s = np.array(robot.proximity())
+            if min(s[2], s[3]) >= p.central_threshold:
+                break
+            if s[list(FRONT)].max() <= p.notice_threshold // 2 and self._travelled_mm(robot, start) > 5:
+                return  # lost it: search again
+            if self._travelled_mm(robot, start) > p.approach_limit_mm:
+                break
+            turn = np.clip(((s[0] + s[1] + s[2]) - (s[3] + s[4] + s[5])) / 1023.0, -1, 1) * p.approach_steer
+            self._drive(robot, p.approach_speed - turn, p.approach_speed + turn)
+            yield
+        centred = wide = 0
+        for direction, share in ((1, 1.0), (-1, 2.0), (1, 1.0)):  # wobble: left, right, back to centre
+            for _ in self._turn(robot, direction * p.wobble_angle_deg * share, p.wobble_speed):
+                s = robot.proximity()
+                if min(s[2], s[3]) >= p.central_threshold:
+                    centred += 1
+                    wide += max(s[1], s[4]) >= p.lateral_threshold
+                yield
+        self._drive(robot, 0, 0)
+        if centred == 0:
+            decision = "nothing"
+        elif wide >= p.wide_share * centred:
+            decision = "obstacle"
+        else:
+            decision = "seed"
+        self.decisions.append(decision)
+        if decision == "obstacle":
+            self.behaviour_name = "obstacle avoidance"
+            yield from self._avoid_obstacle(robot)
+        elif decision == "seed":
+            if self.carrying:
+                self.behaviour_name = "dropping the seed"
+                yield from self._drop_seed(robot)
+            else:
+                self.behaviour_name = "picking up the seed"
+                yield from self._pick_up_seed(robot)
+
+    def _avoid_obstacle(self, robot: Khepera):
+        """Braitenberg 3c: each side's sensors speed up the wheel on their side, turning away."""
+        p = self.p
+        weights_left = np.array([0.9, 0.8, 0.5, -0.5, -0.8, -0.9]) * p.avoid_gain
+        clear = 0
+        for _ in range(p.steps(p.avoid_max_time)):
+            s = np.array(robot.proximity())[list(FRONT)] / 1023.0
+            if s.max() * 1023 < p.avoid_clear_threshold:
+                clear += 1
+                if clear >= p.steps(p.avoid_clear_time):
+                    return
+            else:
+                clear = 0
+            # sensors on the left speed the left wheel up and the right one down: the robot turns right
+            turn = float(weights_left @ s)
+            if abs(turn) < 1.0 and s.max() > 0:  # head-on: pick a side
+                turn = p.avoid_gain * 0.5
+            self._drive(robot, p.avoid_speed * (1 - s.max()) + turn, p.avoid_speed * (1 - s.max()) - turn)
+            yield
+
+    def _move_back(self, robot: Khepera, mm: float):
+        """Back up ``mm`` watching the back sensors; returns False if something was in the way."""
+        p = self.p
+        start = robot.encoders()
+        self._drive(robot, -p.back_speed, -p.back_speed)
+        while self._travelled_mm(robot, start) < mm:
+            if max(robot.proximity()[i] for i in BACK) > p.back_obstacle_threshold:
+                self._drive(robot, 0, 0)
+                return False
+            yield
+        self._drive(robot, 0, 0)
+        return True
+
+    def _pick_up_seed(self, robot: Khepera):
+        p = self.p
+        self.behaviour_name = "moving back"
+        if not (yield from self._move_back(robot, p.pickup_back_mm)):
+            return
+        self.behaviour_name = "picking up the seed"
+        robot.set_fingers(False)
+        robot.set_arm_position(ARM_DOWN)
+        yield from self._wait(p.arm_time)
+        start = robot.encoders()
+        self._drive(robot, p.pickup_forward_speed, p.pickup_forward_speed)
+        while not robot.object_in_gripper() and self._travelled_mm(robot, start) < p.pickup_forward_limit_mm:
+            yield
+        self._drive(robot, 0, 0)
+        if robot.object_in_gripper():
+            robot.set_fingers(True)
+            yield from self._wait(p.finger_time)
+        robot.set_arm_position(ARM_UP)
+        yield from self._wait(p.arm_time)
+        self.carrying = robot.object_in_gripper()
+        if not self.carrying:
+            robot.set_fingers(False)
+        yield from self._turn_about(robot)
+
+    def _drop_seed(self, robot: Khepera):
+        p = self.p
+        self.behaviour_name = "moving back"
+        if not (yield from self._move_back(robot, p.drop_back_mm)):
+            return
+        self.behaviour_name = "dropping the seed"
+        robot.set_arm_position(ARM_DOWN)
+        yield from self._wait(p.arm_time)
+        robot.set_fingers(False)
+        yield from self._wait(p.finger_time)
+        yield from self._move_back(robot, 5.0)  # let the fingers clear the seed
+        robot.set_arm_position(ARM_UP)
+        yield from self._wait(p.arm_time)
+        self.carrying = robot.object_in_gripper()
+        yield from self._turn_about(robot)
+
+    # Motion primitives -------------------------------------------------------------------------------
+    def _turn_about(self, robot: Khepera):
+        p = self.p
+        angle = p.turn_angle_deg + self.rng.uniform(-p.turn_jitter_deg, p.turn_jitter_deg)
+        direction = 1 if self.rng.random() < 0.5 else -1
+        yield from self._turn(robot, direction * angle, p.turn_speed)
+        self._drive(robot, 0, 0)
+
+    def _turn(self, robot: Khepera, angle_deg: float, speed: int):
+        """Turn on the spot by ``angle_deg`` (counter-clockwise positive), measured with the encoders."""
+        arc = abs(math.radians(angle_deg)) * self.p.wheel_base_mm / 2 * PULSES_PER_MM
+        start = robot.encoders()
+        side = 1 if angle_deg > 0 else -1
+        self._drive(robot, -side * speed, side * speed)
+        limit = self.p.steps(3 * arc / PULSES_PER_MM / (speed * 100 / PULSES_PER_MM) + 0.5)
+        for _ in range(limit):
+            now = robot.encoders()
+            if (abs(now[0] - start[0]) + abs(now[1] - start[1])) / 2 >= arc:
+                return
+            yield
+
+    def _travelled_mm(self, robot: Khepera, start: tuple[int, int]) -> float:
+        now = robot.encoders()
+        return (abs(now[0] - start[0]) + abs(now[1] - start[1])) / 2 / PULSES_PER_MM
+
+    def _wait(self, seconds: float):
+        for _ in range(self.p.steps(seconds)):
+            yield
