@@ -61,7 +61,9 @@ class ClusteringParameters:
     pickup_back_mm: float = 15.0
     pickup_forward_speed: int = 2
     pickup_forward_limit_mm: float = 35.0
-    drop_back_mm: float = 22.0
+    pickup_centre_mm: float = 5.0  # on from where the seed cuts the optical barrier, to centre it
+    drop_back_mm: float = 50.0  # far enough that the seed coming down clears the one found ...
+    drop_forward_mm: float = 28.0  # ... then pushed on the floor up to it before the fingers open
     arm_time: float = 0.9  # the arm travels between up and down in this time
     finger_time: float = 0.4
     # Turning about 180 degrees on the spot, counted with the encoders.
@@ -266,6 +268,9 @@ class ClusteringController:
         self._drive(robot, p.pickup_forward_speed, p.pickup_forward_speed)
         while not robot.object_in_gripper() and self._travelled_mm(robot, start) < p.pickup_forward_limit_mm:
             yield
+        cut = robot.encoders()
+        while robot.object_in_gripper() and self._travelled_mm(robot, cut) < p.pickup_centre_mm:
+            yield
         self._drive(robot, 0, 0)
         if robot.object_in_gripper():
             robot.set_fingers(True)
@@ -285,6 +290,11 @@ class ClusteringController:
         self.behaviour_name = "dropping the seed"
         robot.set_arm_position(ARM_DOWN)
         yield from self._wait(p.arm_time)
+        start = robot.encoders()
+        self._drive(robot, p.pickup_forward_speed, p.pickup_forward_speed)
+        while self._travelled_mm(robot, start) < p.drop_forward_mm:
+            yield
+        self._drive(robot, 0, 0)
         robot.set_fingers(False)
         yield from self._wait(p.finger_time)
         yield from self._move_back(robot, 5.0)  # let the fingers clear the seed

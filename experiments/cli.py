@@ -103,9 +103,25 @@ def _calibrate_ir(args) -> None:
     print(f"  wrote {args.out}/ir_response.csv, ir_response.png, ir_lobes.png, ir_calibration.json")
 
 
+def _join_negative_values(argv: list[str]) -> list[str]:
+    """Let ``--headings -180:180:2`` through: argparse would take the value for an option."""
+    joined, i = [], 0
+    while i < len(argv):
+        token = argv[i]
+        if (token.startswith("--") and "=" not in token and i + 1 < len(argv)
+                and len(argv[i + 1]) > 1 and argv[i + 1][0] == "-" and argv[i + 1][1] in "0123456789."):
+            joined.append(f"{token}={argv[i + 1]}")
+            i += 2
+        else:
+            joined.append(token)
+            i += 1
+    return joined
+
+
 def main(argv: list[str] | None = None) -> None:
     os.environ.setdefault("MUJOCO_GL", "egl")
-    args = build_parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else argv
+    args = build_parser().parse_args(_join_negative_values(list(argv)))
     try:
         args.handler(args)
     except UserError as error:

@@ -41,16 +41,20 @@ def replication_seeds(experiment: Experiment) -> list[np.random.SeedSequence]:
     return np.random.SeedSequence(experiment.seed).spawn(experiment.replications)
 
 
+def replication_world(experiment: Experiment, index: int):
+    """The world of replication ``index``, its generator, and one seed sequence per robot's controller."""
+    world_seq, *robot_seqs = replication_seeds(experiment)[index].spawn(1 + experiment.robots)
+    rng = np.random.default_rng(world_seq)
+    config = WorldConfig(arena=experiment.arena, robots=experiment.robots, seeds=experiment.seeds,
+                         seed=int(world_seq.generate_state(1)[0]), timestep=experiment.timestep)
+    return build_world(config, rng), rng, robot_seqs
+
+
 def run_replication(experiment: Experiment, index: int, progress: Callable[[float], None] | None = None,
                     keep_world: bool = False) -> Replication:
     """Simulate one replication; ``progress(seconds)`` is called every simulated second."""
     started = time.perf_counter()
-    seed_sequence = replication_seeds(experiment)[index]
-    world_seq, *robot_seqs = seed_sequence.spawn(1 + experiment.robots)
-    rng = np.random.default_rng(world_seq)
-    config = WorldConfig(arena=experiment.arena, robots=experiment.robots, seeds=experiment.seeds,
-                         seed=int(world_seq.generate_state(1)[0]), timestep=experiment.timestep)
-    world = build_world(config, rng)
+    world, rng, robot_seqs = replication_world(experiment, index)
     params = experiment.controller_parameters()
     controllers = [ClusteringController(np.random.default_rng(s), params) for s in robot_seqs]
     sim = Simulation(world, rng, controllers, control_period=params.control_period)

@@ -119,8 +119,8 @@
           <joint name="left_finger" type="slide" axis="0 1 0" range="0.002 0.022"/>
           <geom name="left_finger_pad" class="finger_pad" size="0.005 0.0015 0.010" pos="0 0.0015 -0.010"
             mass="0.003"/>
-          <!-- Optical barrier: a beam from this pad's inner face across the gap to the other pad, 3 mm from the
-               back of the pads so that a seed that cuts it lies well between them. -->
+          <!-- Optical barrier: a beam across the gap, 3 mm behind the pads' middle: a seed coming in cuts
+               it when its centre is at the pads' front third, and a seed held between them always cuts it. -->
           <site name="gripper_barrier" pos="-0.003 0 -0.011" zaxis="0 -1 0"/>
           <geom class="visual" mesh="left_finger" material="finger_pad"/>
         </body>

@@ -1,0 +1,60 @@
+"""Real-time factors of the simulated world, measured in one run (the machine is shared and noisy).
+
+For 3 robots and 20 seeds in the 80 cm arena and 10 robots and 40 seeds in the 113 cm arena: physics at
+the world's timestep, IR at 20 ms, and a trivial controller (drive straight, turn away from what the IR
+sees) on every robot; then the same world stepped with physics alone. Prints both real-time factors and
+the ratio of the full cost to the cost of physics alone.
+
+    python benchmarks/realtime.py [--seconds 30]
+"""
+
+import argparse
+import time
+
+import mujoco
+import numpy as np
+
+from mjsim import WorldConfig, build_world
+from mjsim.simulation import Simulation
+
+
+class Wander:
+    """Straight ahead at 10 units; on the spot away from anything the front sensors see."""
+
+    def step(self, robot, time):
+        p = robot.proximity()
+        if max(p[:6]) > 300:
+            robot.set_speed(-5, 5) if sum(p[3:6]) > sum(p[0:3]) else robot.set_speed(5, -5)
+        else:
+            robot.set_speed(10, 10)
+
+
+def measure(robots: int, seeds: int, arena: float, seconds: float) -> dict:
+    world = build_world(WorldConfig(arena=arena, robots=robots, seeds=seeds, seed=1))
+    sim = Simulation(world, np.random.default_rng(1), [Wander() for _ in range(robots)])
+    sim.run(1.0)  # let the seeds settle and go to sleep
+    start = time.perf_counter()
+    sim.run(seconds)
+    full = time.perf_counter() - start
+    steps = int(round(seconds / world.model.opt.timestep))
+    start = time.perf_counter()
+    mujoco.mj_step(world.model, world.data, nstep=steps)
+    physics = time.perf_counter() - start
+    return {"full": seconds / full, "physics": seconds / physics, "ratio": full / physics,
+            "warnings": sim.warnings(), "timestep": world.model.opt.timestep}
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=30.0, help="simulated seconds per world")
+    args = parser.parse_args()
+    for robots, seeds, arena, target in ((3, 20, 0.8, 100), (10, 40, 1.13, 30)):
+        r = measure(robots, seeds, arena, args.seconds)
+        print(f"{robots:2d} robots, {seeds} seeds, {arena} m arena, {r['timestep'] * 1000:g} ms steps: "
+              f"{r['full']:6.1f}x real time with IR and controllers (target {target}x), "
+              f"{r['physics']:6.1f}x physics alone, cost ratio full/physics {r['ratio']:.2f}, "
+              f"MuJoCo warnings: {r['warnings'] or 'none'}")
+
+
+if __name__ == "__main__":
+    main()
