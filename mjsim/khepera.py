@@ -38,6 +38,8 @@ class Khepera:
         self._arm_angle = sensor("arm_angle")
         self._finger_openings = [sensor("left_finger_opening"), sensor("right_finger_opening")]
         self._barrier = sensor("gripper_barrier")
+        # the beam starts inside the left pad, this far behind its inner face
+        self._barrier_start = abs(float(model.site_pos[model.site(prefix + "gripper_barrier").id][1]))
         finger_range = model.actuator_ctrlrange[self._fingers[0]]
         self._finger_open, self._finger_closed = float(finger_range[1]), float(finger_range[0])
         self._finger_middle = float(np.mean(finger_range))
@@ -69,9 +71,9 @@ class Khepera:
     def object_in_gripper(self) -> bool:
         """The beam from one pad reaches something nearer than the other pad."""
         data = self.world.data.sensordata
-        gap = float(np.sum(data[self._finger_openings]))
+        far_pad = float(np.sum(data[self._finger_openings])) + self._barrier_start
         distance = float(data[self._barrier])
-        return 0.0 <= distance < gap - BARRIER_MARGIN
+        return 0.0 <= distance < far_pad - BARRIER_MARGIN
 
     # Commands ----------------------------------------------------------------------------------------
     def set_speed(self, left: int, right: int) -> None:

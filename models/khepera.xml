@@ -48,7 +48,7 @@
         <camera fovy="35" resolution="9 3"/>
       </default>
       <default class="wheel_motor">
-        <velocity kv="0.002" forcerange="-0.003 0.003" ctrlrange="-140 140"/>
+        <velocity kv="0.002" forcerange="-0.0006 0.0006" ctrlrange="-140 140"/>
       </default>
       <default class="finger_servo">
         <position kp="60" dampratio="1" forcerange="-0.4 0.4" ctrlrange="0.002 0.022"/>
@@ -120,8 +120,10 @@
           <geom name="left_finger_pad" class="finger_pad" size="0.005 0.0015 0.010" pos="0 0.0015 -0.010"
             mass="0.003"/>
           <!-- Optical barrier: a beam across the gap, 3 mm behind the pads' middle: a seed coming in cuts
-               it when its centre is at the pads' front third, and a seed held between them always cuts it. -->
-          <site name="gripper_barrier" pos="-0.003 0 -0.011" zaxis="0 -1 0"/>
+               it when its centre is at the pads' front third, and a seed held between them always cuts it.
+               It starts 1.5 mm inside this pad (its own body is invisible to it), so that an object
+               pressed against the pad is seen too. -->
+          <site name="gripper_barrier" pos="-0.003 0.0015 -0.011" zaxis="0 -1 0"/>
           <geom class="visual" mesh="left_finger" material="finger_pad"/>
         </body>
         <body name="right_finger" pos="0.030 0 -0.022">

@@ -1,0 +1,66 @@
+"""The paper's controller, through the Khepera-units interface only, in full contact dynamics."""
+
+import ast
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import warnings_of
+from controllers.clustering import ClusteringController, ClusteringParameters
+from mjsim import WorldConfig, build_world
+from mjsim.clusters import measure, seed_centres
+from mjsim.simulation import Simulation
+
+CONTROLLERS = Path(__file__).resolve().parent.parent / "controllers"
+
+
+def test_controllers_import_neither_mujoco_nor_mjsim():
+    for path in CONTROLLERS.glob("*.py"):
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import)
+                     else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            for name in names:
+                assert name.split(".")[0] not in ("mujoco", "mjsim"), f"{path.name} imports {name}"
+
+
+def test_picks_up_a_seed_in_its_way_and_drops_it_next_to_another(rng):
+    world = build_world(WorldConfig(arena=0.8, robots=1, seeds=2), rng)
+    world.place_robot(0, -0.25, 0.0, 0.0)
+    world.place_seed(0, -0.12, 0.0)  # in its way
+    world.place_seed(1, -0.33, 0.0)  # behind it: after the turn of 180 degrees it meets this one
+    controller = ClusteringController(np.random.default_rng(3), ClusteringParameters(turn_jitter_deg=0.0))
+    sim = Simulation(world, rng, [controller])
+    picked = dropped = None
+    for _ in range(int(40 / 0.02)):
+        sim.tick()
+        if picked is None and controller.carrying:
+            picked = sim.time
+        if picked is not None and not controller.carrying and controller.behaviour_name == "searching":
+            dropped = sim.time
+            break
+    assert picked is not None and picked < 15, "never picked the seed up"
+    assert dropped is not None, "never dropped it"
+    stats = measure(seed_centres(world))
+    assert stats.carried == 0
+    assert stats.largest_cluster == 2, "the seeds are not next to each other"
+    assert warnings_of(world.data) == {}
+
+
+def test_a_robot_alone_never_stays_stuck(rng):
+    world = build_world(WorldConfig(arena=0.8, robots=1, seeds=0, seed=5), rng)
+    controller = ClusteringController(np.random.default_rng(4))
+    sim = Simulation(world, rng, [controller])
+    positions = []
+    for _ in range(int(60 / 0.02)):
+        sim.tick()
+        positions.append(world.robot_poses()[0][:2].copy())
+    positions = np.array(positions)
+    window = int(5 / 0.02)
+    for start in range(0, len(positions) - window, window // 2):
+        chunk = positions[start:start + window]
+        assert np.ptp(chunk, axis=0).max() > 0.02, f"stuck around t = {start * 0.02:.0f} s"
+    assert np.ptp(positions, axis=0).min() > 0.3  # it explored the arena
+    assert warnings_of(world.data) == {}
