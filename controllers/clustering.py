@@ -63,8 +63,9 @@ class ClusteringParameters:
     pickup_forward_limit_mm: float = 35.0
     pickup_centre_mm: float = 5.0  # on from where the seed cuts the optical barrier, to centre it
     drop_back_mm: float = 50.0  # far enough that the seed coming down clears the one found ...
-    drop_forward_mm: float = 28.0  # ... then pushed on the floor up to it before the fingers open
+    drop_forward_mm: float = 40.0  # ... then pushed on the floor up to it before the fingers open
     arm_time: float = 0.9  # the arm travels between up and down in this time
+    arm_up: int = ARM_UP  # arm position while searching and carrying
     finger_time: float = 0.4
     # Turning about 180 degrees on the spot, counted with the encoders.
     turn_speed: int = 5
@@ -165,8 +166,8 @@ class ClusteringController:
     # Layer 1 -------------------------------------------------------------------------------------------
     def _search(self, robot: Khepera):
         p = self.p
-        if robot.arm_position() < ARM_UP - 5 or robot.arm_position() > ARM_UP + 5:
-            robot.set_arm_position(ARM_UP)
+        if abs(robot.arm_position() - p.arm_up) > 5:
+            robot.set_arm_position(p.arm_up)
         while True:
             if max(robot.proximity()[i] for i in FRONT) > p.notice_threshold:
                 self.behaviour_name = "discriminating"
@@ -275,7 +276,7 @@ class ClusteringController:
         if robot.object_in_gripper():
             robot.set_fingers(True)
             yield from self._wait(p.finger_time)
-        robot.set_arm_position(ARM_UP)
+        robot.set_arm_position(p.arm_up)
         yield from self._wait(p.arm_time)
         self.carrying = robot.object_in_gripper()
         if not self.carrying:
@@ -298,7 +299,7 @@ class ClusteringController:
         robot.set_fingers(False)
         yield from self._wait(p.finger_time)
         yield from self._move_back(robot, 5.0)  # let the fingers clear the seed
-        robot.set_arm_position(ARM_UP)
+        robot.set_arm_position(p.arm_up)
         yield from self._wait(p.arm_time)
         self.carrying = robot.object_in_gripper()
         yield from self._turn_about(robot)

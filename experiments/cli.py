@@ -9,9 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-
-class UserError(Exception):
-    """Something the user asked for that cannot be done; its message is one sentence."""
+from experiments.errors import UserError
 
 
 class _Parser(argparse.ArgumentParser):

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from experiments.errors import UserError
 from experiments.experiment import Experiment, ExperimentError
 from experiments.runner import COLUMNS, Replication, replication_seeds, replication_world, run_replication
 
@@ -44,8 +45,6 @@ def add_parser(commands) -> None:
 
 
 def handle(args) -> None:
-    from experiments.cli import UserError
-
     try:
         experiment = Experiment.from_toml(args.experiment) if args.experiment else Experiment()
         experiment = experiment.with_overrides(robots=args.robots, seeds=args.seeds, arena=args.arena,

@@ -14,7 +14,7 @@ import numpy as np
 
 from mjsim import assets, units
 
-WALL_HEIGHT = 0.03  # m; not given in the paper: above the IR sensors, below a carried seed (a choice)
+WALL_HEIGHT = 0.08  # m; not given in the paper: higher than a seed held up by the gripper (a choice)
 WALL_THICKNESS = 0.01
 ROBOT_CLEARANCE = 0.06  # m, centre of a robot to anything: its body plus the open fingers and a margin
 SEED_CLEARANCE = 0.012  # m, gap kept between a new seed and anything else when placing

@@ -33,10 +33,10 @@
   <worldbody>
     <light pos="0 0 1.5" dir="0 0 -1" directional="true"/>
     <geom name="floor" size="0 0 0.05" type="plane" material="floor"/>
-    <geom name="wall_north" class="arena_wall" size="0.41 0.01 0.025" pos="0 0.41 0.025"/>
-    <geom name="wall_south" class="arena_wall" size="0.41 0.01 0.025" pos="0 -0.41 0.025"/>
-    <geom name="wall_east" class="arena_wall" size="0.01 0.41 0.025" pos="0.41 0 0.025"/>
-    <geom name="wall_west" class="arena_wall" size="0.01 0.41 0.025" pos="-0.41 0 0.025"/>
+    <geom name="wall_north" class="arena_wall" size="0.41 0.01 0.04" pos="0 0.41 0.04"/>
+    <geom name="wall_south" class="arena_wall" size="0.41 0.01 0.04" pos="0 -0.41 0.04"/>
+    <geom name="wall_east" class="arena_wall" size="0.01 0.41 0.04" pos="0.41 0 0.04"/>
+    <geom name="wall_west" class="arena_wall" size="0.01 0.41 0.04" pos="-0.41 0 0.04"/>
     <body name="seed_0" pos="0.12 0.0 0">
       <freejoint/>
       <geom class="scene_seed" pos="0 0 0.0125"/>

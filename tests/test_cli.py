@@ -1,0 +1,67 @@
+"""The khepera command: bad input gets one sentence on stderr and a non-zero exit, never a traceback."""
+
+import subprocess
+import sys
+
+import pytest
+
+
+def khepera(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "experiments.cli", *args], capture_output=True, text=True,
+                          cwd=cwd, timeout=120)
+
+
+def assert_one_sentence(result):
+    assert result.returncode != 0
+    assert "Traceback" not in result.stderr
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1, result.stderr
+    assert lines[0].startswith("khepera: ") and lines[0].endswith(".")
+
+
+@pytest.mark.parametrize("args", [
+    ["run", "--bogus"],
+    ["run", "--robots", "0"],
+    ["run", "--robots", "-3"],
+    ["run", "--seeds", "-1"],
+    ["run", "--arena", "0.05"],
+    ["run", "--robots", "50", "--arena", "0.3"],
+    ["run", "--duration", "-5"],
+    ["run", "--robots", "three"],
+    ["frobnicate"],
+    ["calibrate", "ir", "--target", "tree"],
+    ["calibrate", "ir", "--distances", "9:5:1"],
+])
+def test_bad_command_lines(args, tmp_path):
+    out = ["--out", str(tmp_path)] if args[0] in ("run", "calibrate") else []
+    assert_one_sentence(khepera(*args, *out))
+
+
+@pytest.mark.parametrize("text", [
+    "robots = 3\nseeds = [1, 2\n",  # malformed TOML
+    "robots = 3\nspeed = 4\n",  # unknown key
+    "robots = 'three'\n",  # wrong type
+    "[controller]\nwobble = 3\n",  # unknown controller parameter
+])
+def test_bad_experiment_files(text, tmp_path):
+    path = tmp_path / "experiment.toml"
+    path.write_text(text)
+    assert_one_sentence(khepera("run", str(path), "--out", str(tmp_path / "out")))
+
+
+def test_a_missing_experiment_file(tmp_path):
+    assert_one_sentence(khepera("run", str(tmp_path / "nowhere.toml")))
+
+
+def test_help_works():
+    result = khepera("--help")
+    assert result.returncode == 0 and "run" in result.stdout and "calibrate" in result.stdout
+
+
+def test_a_tiny_run_from_an_experiment_file(tmp_path):
+    path = tmp_path / "tiny.toml"
+    path.write_text("robots = 1\nseeds = 3\nduration = 3\n[controller]\nsearch_speed = 8\n")
+    result = khepera("run", str(path), "--out", str(tmp_path / "out"))
+    assert result.returncode == 0, result.stderr
+    assert "mean cluster size" in result.stdout
+    assert (tmp_path / "out" / "timeseries.csv").exists()

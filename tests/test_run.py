@@ -1,0 +1,68 @@
+"""A short clustering run end to end: records, reproducibility, seeds kept in the arena."""
+
+import json
+
+import numpy as np
+import pytest
+
+from experiments.experiment import Experiment
+from experiments.run_cli import run_experiment
+from experiments.runner import COLUMNS, run_replication
+
+
+@pytest.fixture(scope="module")
+def short_run(tmp_path_factory):
+    experiment = Experiment(robots=3, seeds=10, duration=300, seed=21)
+    out_a = tmp_path_factory.mktemp("a")
+    reps = run_experiment(experiment, out_a, jobs=1, progress=False)
+    return experiment, out_a, reps
+
+
+def test_every_seed_stays_in_the_arena_above_the_floor(short_run):
+    experiment, _, _ = short_run
+    rep = run_replication(experiment, 0, keep_world=True)
+    world = rep.world
+    half = experiment.arena / 2
+    for qpos in rep.poses:
+        world.data.qpos[:] = qpos
+        import mujoco
+
+        mujoco.mj_kinematics(world.model, world.data)
+        centres = world.data.geom_xpos[world.seed_geom_ids]
+        assert np.all(np.abs(centres[:, :2]) < half), "a seed left the arena"
+        assert np.all(centres[:, 2] > 0.0), "a seed went through the floor"
+    assert rep.warnings == {}
+
+
+def test_the_records_are_complete(short_run):
+    experiment, out, reps = short_run
+    lines = (out / "timeseries.csv").read_text().splitlines()
+    assert lines[0].split(",") == COLUMNS
+    assert len(lines) == 1 + 301
+    first = dict(zip(COLUMNS, lines[1].split(",")))
+    assert float(first["mean_cluster_size"]) == 1.0 and int(first["n_clusters"]) == 10
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["status"] == "finished"
+    assert meta["sim_time_s"] == 300
+    assert meta["wall_time_s"] > 0
+    assert meta["versions"]["mujoco"]
+    assert meta["experiment"]["robots"] == 3
+    for name in ("mean_cluster_size.png", "start.png", "end.png", "poses_0.npz"):
+        assert (out / name).stat().st_size > 1000, name
+    last = [float(v) for v in lines[-1].split(",")]
+    assert last[6] >= 1, "no seed was picked up in 5 minutes"
+
+
+def test_the_same_seed_gives_an_identical_timeseries(short_run, tmp_path):
+    experiment, out, _ = short_run
+    run_experiment(experiment, tmp_path, jobs=1, progress=False)
+    assert (tmp_path / "timeseries.csv").read_bytes() == (out / "timeseries.csv").read_bytes()
+
+
+def test_replications_differ_and_parallel_runs_match_serial_ones(tmp_path):
+    experiment = Experiment(robots=2, seeds=6, duration=20, replications=2, seed=4)
+    serial = run_experiment(experiment, tmp_path / "serial", jobs=1, progress=False)
+    run_experiment(experiment, tmp_path / "parallel", jobs=2, progress=False)
+    assert ((tmp_path / "serial" / "timeseries.csv").read_bytes()
+            == (tmp_path / "parallel" / "timeseries.csv").read_bytes())
+    assert not np.array_equal(serial[0].poses[-1], serial[1].poses[-1])
