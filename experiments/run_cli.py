@@ -267,4 +267,5 @@ def _print_summary(experiment: Experiment, reps: list[Replication], wall: float,
     warnings = [r.warnings for r in reps if r.warnings]
     print(f"  MuJoCo warnings: {warnings if warnings else 'none'}")
     print(f"  {sim:g} simulated s in {wall:.1f} s of wall time ({sim / wall:.1f}x real time)")
-    print(f"  wrote {out}/timeseries.csv, run.json, mean_cluster_size.png, start.png, end.png")
+    print(f"  wrote {out}/timeseries.csv, run.json, mean_cluster_size.png, start.png, end.png"
+          + (", video.mp4" if (out / "video.mp4").exists() else ""))

@@ -86,29 +86,6 @@ class Lobe:
         return np.sum(self.weights * c / np.maximum(r + offset_mm, 1.0) ** 2, axis=1)
 
 
-def _cone_weight(lobe: Lobe):
-    """W(alpha): the most lobe weight that rays within alpha of any one direction can carry."""
-    cos_between = np.clip(lobe.directions @ lobe.directions.T, -1.0, 1.0)
-    between = np.arccos(cos_between)
-
-    def weight(alpha: float) -> float:
-        return float(np.max((between <= 2 * alpha + 1e-9) @ lobe.weights))
-
-    return weight
-
-
-def _round_reach(rho_gain: float, radius: float, cone_weights, threshold: float, offset_mm: float) -> float:
-    """The largest centre distance (m) at which a round object could still read above zero."""
-    reach = radius
-    for centre in np.arange(radius + 0.001, 0.4, 0.001):
-        alpha = math.asin(min(1.0, radius / centre))
-        weight = max(w(alpha) for w in cone_weights)
-        gap_mm = max((centre - radius) * 1000.0 + offset_mm, 1.0)
-        if rho_gain * weight / gap_mm**2 >= threshold:
-            reach = centre
-    return reach + 0.001
-
-
 def read_wall_table(path: Path = assets.WALL_RESPONSE_CSV) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The measured table: distances (mm), best readings (n, 8) and nominal-heading readings (n, 8)."""
     with open(path, newline="") as f:
@@ -198,74 +175,13 @@ class IRSensors:
         self._dist = np.zeros(nray)
         self._normal = np.zeros((nray, 3))
         self._dirs = np.zeros((nray, 3))
-        self._prepare_culling()
-
-    def _prepare_culling(self) -> None:
-        """For every solid geom, the distance beyond which it cannot lift a sensor over its threshold.
-
-        A round geom of bounding radius R seen from distance D covers only rays within asin(R / D) of
-        one direction, so it adds at most gain * rho * W / (D - R + offset)^2, W being the largest lobe
-        weight such a cone can hold; a box (a wall) at distance D at most gain * rho * sum(w) / (D +
-        offset)^2. Sensors with nothing within reach are not cast: their reading is 0 either way. The
-        floor, seen at grazing incidence, stays far below the threshold and is not counted.
-        """
-        model = self.world.model
-        groups = RAY_GROUPS[np.clip(model.geom_group, 0, len(RAY_GROUPS) - 1)].astype(bool)
-        solid = np.flatnonzero(groups & (model.geom_type != mujoco.mjtGeom.mjGEOM_PLANE))
-        boxes = model.geom_type[solid] == mujoco.mjtGeom.mjGEOM_BOX
-        gain = float(self.gains.max())
-        threshold, offset = self.response.threshold, self.response.offset_mm
-        self._boxes = solid[boxes]
-        self._box_owner = self._geom_robot[self._boxes]
-        self._box_size = model.geom_size[self._boxes]
-        weight_sum = max(float(np.sum(lobe.weights)) for lobe in self.lobes)
-        self._box_reach = (np.sqrt(gain * self._reflectance[self._boxes] * weight_sum / threshold)
-                           - offset) / 1000.0
-        self._round = solid[~boxes]
-        self._round_owner = self._geom_robot[self._round]
-        cone = [_cone_weight(lobe) for lobe in self.lobes]
-        kinds = {(float(self._reflectance[g]), float(model.geom_rbound[g])) for g in self._round}
-        reach = {(rho, r): _round_reach(gain * rho, r, cone, threshold, offset) for rho, r in kinds}
-        self._round_reach = np.array([reach[float(self._reflectance[g]), float(model.geom_rbound[g])]
-                                      for g in self._round])
-        self._robot_reach = float(np.max(np.linalg.norm(
-            self.world.data.cam_xpos[self._cams[0]] - self.world.data.xpos[self.world.robot_body_ids[0]],
-            axis=1))) + 1e-3
-
-    def _sensors_in_reach(self, robot: int) -> np.ndarray:
-        """The sensors of ``robot`` that something could make read above zero now."""
-        data = self.world.data
-        centre = data.xpos[self.world.robot_body_ids[robot]]
-        slack = self._robot_reach
-        distance = np.linalg.norm(data.geom_xpos[self._round] - centre, axis=1)
-        rounds = np.flatnonzero((distance - slack < self._round_reach) & (self._round_owner != robot))
-        box_distance = self._box_distance(centre[None, :])[0]
-        walls = np.flatnonzero((box_distance - slack < self._box_reach) & (self._box_owner != robot))
-        if len(rounds) == 0 and len(walls) == 0:
-            return rounds
-        origins = data.cam_xpos[self._cams[robot]]
-        near = np.zeros(N_SENSORS, dtype=bool)
-        if len(rounds):
-            d = np.linalg.norm(data.geom_xpos[self._round[rounds]][None] - origins[:, None], axis=2)
-            near |= np.any(d < self._round_reach[rounds][None], axis=1)
-        if len(walls):
-            near |= np.any(self._box_distance(origins)[:, walls] < self._box_reach[walls][None], axis=1)
-        return np.flatnonzero(near)
-
-    def _box_distance(self, points: np.ndarray) -> np.ndarray:
-        """Distances (points, boxes) from points to the solid boxes."""
-        data = self.world.data
-        frames = data.geom_xmat[self._boxes].reshape(-1, 3, 3)
-        local = np.einsum("bji,pbj->pbi", frames, points[:, None, :] - data.geom_xpos[self._boxes][None])
-        return np.linalg.norm(np.maximum(np.abs(local) - self._box_size[None], 0.0), axis=2)
 
     def irradiance(self, robot: int) -> np.ndarray:
         """The 8 irradiances of one robot, from rays cast now."""
         model, data = self.world.model, self.world.data
         body = int(self.world.robot_body_ids[robot])
         geomid, dist, normal, dirs = self._geomid, self._dist, self._normal, self._dirs
-        geomid[:] = -1
-        for k in self._sensors_in_reach(robot):
+        for k in range(N_SENSORS):
             cam = self._cams[robot, k]
             a, b = self._starts[k], self._starts[k + 1]
             np.matmul(self._local_dirs[k], data.cam_xmat[cam].reshape(3, 3).T, out=dirs[a:b])

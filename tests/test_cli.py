@@ -1,5 +1,6 @@
 """The khepera command: bad input gets one sentence on stderr and a non-zero exit, never a traceback."""
 
+import json
 import subprocess
 import sys
 
@@ -65,3 +66,25 @@ def test_a_tiny_run_from_an_experiment_file(tmp_path):
     assert result.returncode == 0, result.stderr
     assert "mean cluster size" in result.stdout
     assert (tmp_path / "out" / "timeseries.csv").exists()
+
+
+def test_calibrate_ir_writes_its_table_and_figures(tmp_path):
+    result = khepera("calibrate", "ir", "--target", "seed", "--distances", "5:25:10", "--headings", "-20:20:20",
+                     "--samples", "2", "--out", str(tmp_path))
+    assert result.returncode == 0, result.stderr
+    lines = (tmp_path / "ir_response.csv").read_text().splitlines()
+    assert lines[0] == "target,distance_mm,heading_deg,sensor,reading,reading_sd"
+    assert len(lines) == 1 + 3 * 3 * 8
+    for name in ("ir_response.png", "ir_lobes.png"):
+        assert (tmp_path / name).stat().st_size > 1000
+    assert json.loads((tmp_path / "ir_calibration.json").read_text())["target"] == "seed"
+
+
+def test_calibrate_discrimination_prints_and_writes_the_confusion_table(tmp_path):
+    result = khepera("calibrate", "discrimination", "--trials", "8", "--out", str(tmp_path))
+    assert result.returncode == 0, result.stderr
+    assert "correct rate" in result.stdout
+    table = (tmp_path / "discrimination_confusion.csv").read_text().splitlines()
+    assert table[0] == "object,seed,obstacle,nothing,timeout,trials,correct_rate"
+    assert table[-1].startswith("all,") and table[-1].split(",")[5] == "8"
+    assert (tmp_path / "discrimination.png").stat().st_size > 1000
