@@ -47,7 +47,8 @@ class Experiment:
     controller: dict = field(default_factory=dict)
 
     def controller_parameters(self) -> ClusteringParameters:
-        return dataclasses.replace(ClusteringParameters(), **self.controller)
+        given = {k: tuple(v) if isinstance(v, list) else v for k, v in self.controller.items()}
+        return dataclasses.replace(ClusteringParameters(), **given)
 
     def validated(self) -> "Experiment":
         _whole(self.robots, "robots", 1)
@@ -66,8 +67,7 @@ class Experiment:
             if key not in known:
                 raise ExperimentError(f"Unknown controller parameter '{key}'.")
             default = getattr(ClusteringParameters(), key)
-            if isinstance(value, bool) or not isinstance(value, type(default) if not isinstance(default, float)
-                                                        else (int, float)):
+            if not _like(value, default):
                 raise ExperimentError(f"Controller parameter '{key}' must be like {default!r}, not {value!r}.")
         return self
 
@@ -94,6 +94,18 @@ class Experiment:
         if "controller" in table and not isinstance(table["controller"], dict):
             raise ExperimentError(f"'controller' in {path} must be a table of controller parameters.")
         return cls(**table).validated()
+
+
+def _like(value, default) -> bool:
+    """A TOML value that can stand for ``default``: ints for floats, lists of numbers for tuples."""
+    if isinstance(value, bool) or isinstance(default, bool):
+        return isinstance(value, bool) and isinstance(default, bool)
+    if isinstance(default, float):
+        return isinstance(value, (int, float))
+    if isinstance(default, tuple):
+        return (isinstance(value, (list, tuple)) and len(value) == len(default)
+                and all(_like(v, d) for v, d in zip(value, default)))
+    return isinstance(value, type(default))
 
 
 def _whole(value, name: str, minimum: int) -> None:
