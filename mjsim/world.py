@@ -14,7 +14,8 @@ import numpy as np
 
 from mjsim import assets, units
 
-WALL_HEIGHT = 0.08  # m; not given in the paper: higher than a seed held up by the gripper (a choice)
+WALL_HEIGHT = 0.08  # m; not given in the paper: above any seed held up by the gripper (a choice)
+WALL_CONTACT_BITS = 4  # contype and conaffinity of the walls: robot bodies and seeds collide, gripper pads do not
 WALL_THICKNESS = 0.01
 ROBOT_CLEARANCE = 0.06  # m, centre of a robot to anything: its body plus the open fingers and a margin
 SEED_CLEARANCE = 0.012  # m, gap kept between a new seed and anything else when placing
@@ -155,7 +156,7 @@ def _add_arena(spec: mujoco.MjSpec, side: float) -> None:
         ("wall_west", [-half, 0, WALL_HEIGHT / 2], [WALL_THICKNESS / 2, long, WALL_HEIGHT / 2]),
     ):
         world.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, pos=pos, size=size,
-                       rgba=[0.93, 0.93, 0.91, 1])
+                       rgba=[0.93, 0.93, 0.91, 1], contype=WALL_CONTACT_BITS, conaffinity=WALL_CONTACT_BITS)
 
 
 class _Placer:

@@ -18,11 +18,13 @@
       </default>
       <default class="collision">
         <geom group="3" rgba="0.4 0.6 0.9 0.5" density="0"/>
-        <!-- The body collides with walls, seeds, other robots (bits 1 and 2); not with its own parts. -->
+        <!-- The body collides with the world and seeds (bit 1), other robots (bit 2) and arena walls (bit 4);
+             not with its own parts. -->
         <default class="body_collision">
-          <geom type="cylinder" contype="2" conaffinity="3" friction="0.3 0.005 0.0001"/>
+          <geom type="cylinder" contype="2" conaffinity="7" friction="0.3 0.005 0.0001"/>
         </default>
-        <!-- Wheels, skids and fingers touch the world (bit 1), never another robot. Their priority makes
+        <!-- Wheels, skids and fingers touch the world (bit 1), never another robot nor an arena wall (bit 4):
+             the raised gripper reaches over a wall as it would over a low one. Their priority makes
              their own friction count in a contact (MuJoCo otherwise takes the larger of the two). -->
         <!-- The tyre is an O-ring: its contact is a thin line, so the collision cylinder is 0.6 mm wide
              (a wider one scrubs when turning in place and turns 5 % slow). -->

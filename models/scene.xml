@@ -16,10 +16,10 @@
 
   <default>
     <default class="arena_wall">
-      <geom type="box" rgba="0.92 0.92 0.90 1"/>
+      <geom type="box" rgba="0.92 0.92 0.90 1" contype="4" conaffinity="4"/>
     </default>
     <default class="scene_seed">
-      <geom type="cylinder" size="0.008 0.0125" mass="0.003" rgba="0.82 0.62 0.36 1"
+      <geom type="cylinder" size="0.008 0.0125" mass="0.003" rgba="0.82 0.62 0.36 1" contype="1" conaffinity="5"
         friction="0.5 0.005 0.0001" priority="1" solref="0.01 1" solimp="0.95 0.99 0.001"/>
     </default>
   </default>

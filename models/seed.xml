@@ -1,13 +1,14 @@
 <!--
   One seed of Martinoli and Mondada's clustering experiments: a cylinder 16 mm across and 25 mm tall.
-  Origin at the middle of its bottom face, so placing it at z = 0 stands it on the floor.
+  Origin at the middle of its bottom face, so placing it at z = 0 stands it on the floor. It collides with
+  the world (bit 1) and with arena walls (bit 4, which the Khepera's gripper ignores).
 -->
 <mujoco model="seed">
   <compiler angle="radian"/>
 
   <default>
     <default class="seed">
-      <geom type="cylinder" friction="0.5 0.005 0.0001" priority="1" solref="0.01 1" solimp="0.95 0.99 0.001"/>
+      <geom type="cylinder" contype="1" conaffinity="5" friction="0.5 0.005 0.0001" priority="1" solref="0.01 1" solimp="0.95 0.99 0.001"/>
     </default>
   </default>
 
