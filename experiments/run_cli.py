@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-import argparse
 import csv
+import dataclasses
 import json
 import multiprocessing
 import os
@@ -143,19 +143,13 @@ def _metadata(experiment: Experiment, jobs: int) -> dict:
     seeds = replication_seeds(experiment)
     return {
         "experiment": experiment.to_dict(),
-        "controller_parameters": _asdict(experiment.controller_parameters()),
+        "controller_parameters": dataclasses.asdict(experiment.controller_parameters()),
         "random_seeds": {"experiment_seed": experiment.seed,
                          "replication_spawn_keys": [list(s.spawn_key) for s in seeds]},
         "versions": {"python": platform.python_version(), **versions},
         "machine": platform.platform(),
         "jobs": jobs,
     }
-
-
-def _asdict(params) -> dict:
-    import dataclasses
-
-    return dataclasses.asdict(params)
 
 
 def _write_json(path: Path, content: dict) -> None:
