@@ -53,7 +53,7 @@
         <velocity kv="0.002" forcerange="-0.0006 0.0006" ctrlrange="-140 140"/>
       </default>
       <default class="finger_servo">
-        <position kp="60" dampratio="1" forcerange="-0.4 0.4" ctrlrange="0.002 0.022"/>
+        <position kp="60" dampratio="1" forcerange="-0.4 0.4" ctrlrange="0.002 0.025"/>
       </default>
     </default>
   </default>
@@ -118,7 +118,7 @@
         <inertial pos="0.020 0 -0.012" mass="0.012" diaginertia="2e-6 2e-6 2e-6"/>
         <geom name="arm_visual" class="visual" mesh="arm" material="aluminium"/>
         <body name="left_finger" pos="0.030 0 -0.022">
-          <joint name="left_finger" type="slide" axis="0 1 0" range="0.002 0.022"/>
+          <joint name="left_finger" type="slide" axis="0 1 0" range="0.002 0.025"/>
           <geom name="left_finger_pad" class="finger_pad" size="0.005 0.0015 0.010" pos="0 0.0015 -0.010"
             mass="0.003"/>
           <!-- Optical barrier: a beam across the gap, 3 mm behind the pads' middle: a seed coming in cuts
@@ -129,7 +129,7 @@
           <geom class="visual" mesh="left_finger" material="finger_pad"/>
         </body>
         <body name="right_finger" pos="0.030 0 -0.022">
-          <joint name="right_finger" type="slide" axis="0 -1 0" range="0.002 0.022"/>
+          <joint name="right_finger" type="slide" axis="0 -1 0" range="0.002 0.025"/>
           <geom name="right_finger_pad" class="finger_pad" size="0.005 0.0015 0.010" pos="0 -0.0015 -0.010"
             mass="0.003"/>
           <geom class="visual" mesh="right_finger" material="finger_pad"/>
