@@ -1,11 +1,9 @@
 """The paper's controller, through the Khepera-units interface only, in full contact dynamics."""
 
 import ast
-import math
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from conftest import warnings_of
 from controllers.clustering import ClusteringController, ClusteringParameters
