@@ -55,6 +55,10 @@ class ClusteringParameters:
     avoid_clear_threshold: int = 30  # all front sensors below it ...
     avoid_clear_time: float = 0.3  # ... this long: avoidance is over
     avoid_max_time: float = 4.0
+    # Closing in before picking up or dropping: creep on, steering the seed onto the axis, until both
+    # central sensors read ``close_in_threshold`` (a seed under about 10 mm from the body).
+    close_in_threshold: int = 1000
+    close_in_limit_mm: float = 15.0
     # Moving back, picking up and dropping.
     back_speed: int = 4
     back_obstacle_threshold: int = 200  # a back sensor above it stops moving back
@@ -63,7 +67,8 @@ class ClusteringParameters:
     pickup_forward_limit_mm: float = 35.0
     pickup_centre_mm: float = 5.0  # on from where the seed cuts the optical barrier, to centre it
     drop_back_mm: float = 50.0  # far enough that the seed coming down clears the one found ...
-    drop_forward_mm: float = 40.0  # ... then pushed on the floor up to it before the fingers open
+    drop_forward_mm: float = 24.0  # ... then carried forward to land a few mm short of it ...
+    drop_carry_position: int = 248  # ... with the arm this low: the seed just clears the floor
     arm_time: float = 0.9  # the arm travels between up and down in this time
     arm_up: int = ARM_UP  # arm position while searching and carrying
     finger_time: float = 0.4
@@ -256,8 +261,22 @@ class ClusteringController:
         self._drive(robot, 0, 0)
         return True
 
+    def _close_in(self, robot: Khepera):
+        """Creep up to the seed ahead, turning towards the brighter central sensor, until both read high."""
+        p = self.p
+        start = robot.encoders()
+        while self._travelled_mm(robot, start) < p.close_in_limit_mm:
+            s = robot.proximity()
+            if min(s[2], s[3]) >= p.close_in_threshold:
+                break
+            turn = (s[2] - s[3]) / 1023.0 * p.approach_steer
+            self._drive(robot, p.approach_speed - turn, p.approach_speed + turn)
+            yield
+        self._drive(robot, 0, 0)
+
     def _pick_up_seed(self, robot: Khepera):
         p = self.p
+        yield from self._close_in(robot)
         self.behaviour_name = "moving back"
         if not (yield from self._move_back(robot, p.pickup_back_mm)):
             return
@@ -285,17 +304,20 @@ class ClusteringController:
 
     def _drop_seed(self, robot: Khepera):
         p = self.p
+        yield from self._close_in(robot)
         self.behaviour_name = "moving back"
         if not (yield from self._move_back(robot, p.drop_back_mm)):
             return
         self.behaviour_name = "dropping the seed"
-        robot.set_arm_position(ARM_DOWN)
+        robot.set_arm_position(p.drop_carry_position)
         yield from self._wait(p.arm_time)
         start = robot.encoders()
         self._drive(robot, p.pickup_forward_speed, p.pickup_forward_speed)
         while self._travelled_mm(robot, start) < p.drop_forward_mm:
             yield
         self._drive(robot, 0, 0)
+        robot.set_arm_position(ARM_DOWN)
+        yield from self._wait(p.finger_time)
         robot.set_fingers(False)
         yield from self._wait(p.finger_time)
         yield from self._move_back(robot, 5.0)  # let the fingers clear the seed

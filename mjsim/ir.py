@@ -165,39 +165,45 @@ class IRSensors:
             raise ValueError(f"no reflectance for surfaces {sorted(unknown)}")
         self._reflectance = np.array([params.reflectance[s] for s in world.geom_surface])
         self._geom_robot = world.geom_robot
-        sizes = [len(lobe.weights) for lobe in self.lobes]
-        self._starts = np.concatenate([[0], np.cumsum(sizes)])
-        self._local_dirs = [lobe.directions for lobe in self.lobes]
-        self._weights = np.concatenate([lobe.weights for lobe in self.lobes])
-        self._sensor_of_ray = np.repeat(np.arange(N_SENSORS), sizes)
-        nray = int(self._starts[-1])
-        self._geomid = np.zeros(nray, dtype=np.int32)
-        self._dist = np.zeros(nray)
-        self._normal = np.zeros((nray, 3))
-        self._dirs = np.zeros((nray, 3))
+        sizes = {len(lobe.weights) for lobe in self.lobes}
+        if len(sizes) != 1:
+            raise ValueError("every IR camera must have the same resolution")
+        nray = sizes.pop()
+        self._local_dirs = np.stack([lobe.directions for lobe in self.lobes])  # (8, nray, 3)
+        self._weights = np.stack([lobe.weights for lobe in self.lobes])  # (8, nray)
+        # One buffer for all robots' rays; each mj_multiRay call writes into its own views of it.
+        shape = (n, N_SENSORS, nray)
+        self._geomid = np.zeros(shape, dtype=np.int32)
+        self._dist = np.zeros(shape)
+        self._normal = np.zeros(shape + (3,))
+        self._dirs = np.zeros(shape + (3,))
+        data = world.data
+        self._casts = [(data.cam_xpos[cam], self._dirs[r, k].reshape(-1), int(world.robot_body_ids[r]),
+                        self._geomid[r, k], self._dist[r, k], self._normal[r, k].reshape(-1))
+                       for r in range(n) for k, cam in enumerate(self._cams[r])]
 
-    def irradiance(self, robot: int) -> np.ndarray:
-        """The 8 irradiances of one robot, from rays cast now."""
+    def irradiance(self) -> np.ndarray:
+        """The irradiances (n_robots, 8) of every sensor, from rays cast now."""
         model, data = self.world.model, self.world.data
-        body = int(self.world.robot_body_ids[robot])
+        to_world = data.cam_xmat[self._cams].reshape(self._cams.shape + (3, 3)).swapaxes(2, 3)
+        np.matmul(self._local_dirs, to_world, out=self._dirs)
+        nray = self._dist.shape[2]
+        for origin, dirs, body, geomid, dist, normal in self._casts:
+            mujoco.mj_multiRay(model, data, origin, dirs, RAY_GROUPS, 1, body, geomid, dist, normal,
+                               nray, MAX_RANGE)
         geomid, dist, normal, dirs = self._geomid, self._dist, self._normal, self._dirs
-        for k in range(N_SENSORS):
-            cam = self._cams[robot, k]
-            a, b = self._starts[k], self._starts[k + 1]
-            np.matmul(self._local_dirs[k], data.cam_xmat[cam].reshape(3, 3).T, out=dirs[a:b])
-            mujoco.mj_multiRay(model, data, data.cam_xpos[cam], dirs[a:b].reshape(-1), RAY_GROUPS, 1, body,
-                               geomid[a:b], dist[a:b], normal[a:b].reshape(-1), b - a, MAX_RANGE)
-        own = np.flatnonzero((geomid >= 0) & (self._geom_robot[np.maximum(geomid, 0)] == robot))
-        for j in own:
-            origin = data.cam_xpos[self._cams[robot, self._sensor_of_ray[j]]]
-            geomid[j], dist[j], normal[j] = self._past_own_parts(origin, dirs[j], int(geomid[j]),
-                                                                 float(dist[j]), robot)
+        robot_of_ray = np.arange(len(self._cams))[:, None, None]
+        own = np.argwhere((geomid >= 0) & (self._geom_robot[np.maximum(geomid, 0)] == robot_of_ray))
+        for r, k, j in own:
+            origin = data.cam_xpos[self._cams[r, k]]
+            geomid[r, k, j], dist[r, k, j], normal[r, k, j] = self._past_own_parts(
+                origin, dirs[r, k, j], int(geomid[r, k, j]), float(dist[r, k, j]), int(r))
         hit = geomid >= 0
-        incidence = np.abs(np.einsum("ij,ij->i", normal[hit], dirs[hit]))
-        r_mm = dist[hit] * 1000.0
-        contribution = (self._weights[hit] * self._reflectance[geomid[hit]] * incidence
+        incidence = np.abs(np.sum(normal * dirs, axis=3))
+        r_mm = np.where(hit, dist, 1.0) * 1000.0
+        contribution = (self._weights * self._reflectance[geomid] * incidence
                         / np.maximum(r_mm + self.response.offset_mm, 1.0) ** 2)
-        return np.bincount(self._sensor_of_ray[hit], weights=contribution, minlength=N_SENSORS)
+        return np.sum(np.where(hit, contribution, 0.0), axis=2)
 
     def _past_own_parts(self, origin, direction, geom, dist, robot):
         """Continue a ray that hit the robot's own arm, fingers or wheels, as if they were transparent."""
@@ -218,8 +224,7 @@ class IRSensors:
 
     def read(self) -> np.ndarray:
         """Counts (n_robots, 8) as the real sensors would report them now: integers 0..1023."""
-        irradiance = np.array([self.irradiance(r) for r in range(self.world.n_robots)])
-        signal = self.response.counts(irradiance, self.gains)
+        signal = self.response.counts(self.irradiance(), self.gains)
         if not self.nominal:
             signal = signal + self.rng.normal(0.0, self.params.noise_sd, size=signal.shape)
         return np.clip(np.rint(signal), 0, MAX_COUNT).astype(int)

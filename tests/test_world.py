@@ -60,3 +60,23 @@ def test_impossible_requests_end_with_one_sentence(config, words):
         build_world(config)
     message = str(error.value)
     assert message.endswith(".") and "\n" not in message
+
+
+def test_a_seed_knocked_over_stops_rolling():
+    """Rolling friction: a lying seed set rolling at 0.15 m/s comes to rest within 15 cm."""
+    import mujoco
+
+    world = build_world(WorldConfig(arena=0.8, robots=1, seeds=1, seed=3))
+    model, data = world.model, world.data
+    world.place_robot(0, 0.3, 0.3, 0.0)
+    joint = model.body_jntadr[world.seed_body_ids[0]]
+    qpos, qvel = model.jnt_qposadr[joint], model.jnt_dofadr[joint]
+    radius = world.seed_radius
+    data.qpos[qpos:qpos + 3] = [-0.2, 0.0, radius]
+    data.qpos[qpos + 3:qpos + 7] = [math.cos(math.pi / 4), math.sin(math.pi / 4), 0.0, 0.0]  # axis along y
+    # rolling along x without slipping: world angular velocity v / r about y, which is local -z
+    data.qvel[qvel:qvel + 6] = [0.15, 0.0, 0.0, 0.0, 0.0, -0.15 / radius]
+    mujoco.mj_forward(model, data)
+    mujoco.mj_step(model, data, nstep=int(3.0 / model.opt.timestep))
+    assert np.linalg.norm(data.qvel[qvel:qvel + 3]) < 1e-3
+    assert 0.01 < data.qpos[qpos] + 0.2 < 0.15
