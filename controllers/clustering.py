@@ -44,7 +44,7 @@ class ClusteringParameters:
     approach_steer: float = 2.0
     approach_limit_mm: float = 40.0
     central_threshold: int = 900
-    lateral_threshold: int = 200
+    lateral_threshold: int = 100  # at 200, arrays met side-on passed for seeds twice as often
     wide_share: float = 0.15
     wobble_speed: int = 4
     wobble_angle_deg: float = 30.0
@@ -303,6 +303,13 @@ class ClusteringController:
         yield from self._turn_about(robot)
 
     def _drop_seed(self, robot: Khepera):
+        """Put the carried seed down a few mm short of the seed found ahead.
+
+        The held seed tilts with the arm, and on the way down its lower end sweeps forward, over the
+        height of a standing seed, to about 70 mm from the robot's centre, while it lands at about 45 mm.
+        Lowered right behind the seed found, it would knock it over; so the robot backs off, lowers the
+        seed until it just clears the floor, carries it on, and only then puts it down and lets go.
+        """
         p = self.p
         yield from self._close_in(robot)
         self.behaviour_name = "moving back"

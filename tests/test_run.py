@@ -66,3 +66,23 @@ def test_replications_differ_and_parallel_runs_match_serial_ones(tmp_path):
     assert ((tmp_path / "serial" / "timeseries.csv").read_bytes()
             == (tmp_path / "parallel" / "timeseries.csv").read_bytes())
     assert not np.array_equal(serial[0].poses[-1], serial[1].poses[-1])
+
+
+def test_the_cluster_budget_accounts_for_every_change_in_the_number_of_clusters():
+    from experiments.cluster_budget import cluster_budget
+    from experiments.runner import replication_world
+    from mjsim.clusters import measure, seed_centres
+
+    experiment = Experiment(robots=2, seeds=8, arena=0.4, duration=60, seed=3)
+    changes = cluster_budget(experiment, 0)
+    assert changes, "nothing changed in 60 s with 2 robots among 8 seeds"
+    start = measure(seed_centres(replication_world(experiment, 0)[0])).n_clusters
+    end = run_replication(experiment, 0).rows[-1][3]
+    assert start + sum(d * n for (_, d), n in changes.items()) == end
+
+
+def test_the_cluster_budget_refuses_a_missing_file(capsys):
+    from experiments.cluster_budget import main
+
+    assert main(["no_such_experiment.toml"]) == 2
+    assert "no experiment file" in capsys.readouterr().err

@@ -1,0 +1,77 @@
+"""Which behaviours build clusters and which break them: a diagnostic for tuning the controller.
+
+Runs replications of an experiment like ``khepera run`` and, every sensing tick, notes each change in
+the number of clusters with the behaviour of the robot nearest to the seeds that moved. A pick-up of a
+lone seed and a drop that joins a seed to a cluster lower the count; a drop that lands alone, a seed
+knocked out of a cluster, or a pick-up from the middle of a cluster raise it. Prints, per behaviour,
+how many changes went each way and their net sum (negative: the behaviour gathers seeds).
+
+    python -m experiments.cluster_budget [EXPERIMENT.toml] [--replications N] [--duration S]
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from controllers.clustering import ClusteringController
+from experiments.experiment import Experiment, ExperimentError
+from experiments.runner import replication_world
+from mjsim.clusters import measure, seed_centres
+from mjsim.simulation import SENSING_PERIOD, Simulation
+
+
+def cluster_budget(experiment: Experiment, index: int) -> collections.Counter:
+    """Counts of (behaviour, change in the number of clusters) over one replication."""
+    world, rng, robot_seqs = replication_world(experiment, index)
+    params = experiment.controller_parameters()
+    controllers = [ClusteringController(np.random.default_rng(s), params) for s in robot_seqs]
+    sim = Simulation(world, rng, controllers, control_period=params.control_period)
+    centres = seed_centres(world)
+    clusters = measure(centres, experiment.cluster_distance).n_clusters
+    changes = collections.Counter()
+    for _ in range(int(round(experiment.duration / SENSING_PERIOD))):
+        sim.tick()
+        now = seed_centres(world)
+        n = measure(now, experiment.cluster_distance).n_clusters
+        if n != clusters:
+            moved = np.flatnonzero(np.linalg.norm(now - centres, axis=1) > 1e-4)
+            moved = moved if len(moved) else np.arange(len(now))
+            robots = world.robot_poses()[:, :2]
+            distance = np.linalg.norm(now[moved, None, :2] - robots[None, :, :], axis=2)
+            controller = controllers[int(np.unravel_index(np.argmin(distance), distance.shape)[1])]
+            name = controller.behaviour_name + (" (carrying)" if controller.carrying else "")
+            changes[(name, n - clusters)] += 1
+        centres, clusters = now, n
+    return changes
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("experiment", nargs="?", type=Path, help="experiment file (TOML)")
+    parser.add_argument("--replications", type=int, default=None)
+    parser.add_argument("--duration", type=float, default=600.0, help="simulated seconds (default 600)")
+    args = parser.parse_args(argv)
+    try:
+        experiment = Experiment.from_toml(args.experiment) if args.experiment else Experiment()
+        experiment = experiment.with_overrides(duration=args.duration, replications=args.replications)
+    except (ExperimentError, OSError) as error:
+        print(f"khepera: {error}", file=sys.stderr)
+        return 2
+    total = collections.Counter()
+    for index in range(experiment.replications):
+        total.update(cluster_budget(experiment, index))
+    print(f"{'behaviour':36s} {'merged (-1)':>11s} {'split (+1)':>10s} {'net':>5s}")
+    for name in sorted({name for name, _ in total}):
+        down = sum(v * -d for (b, d), v in total.items() if b == name and d < 0)
+        up = sum(v * d for (b, d), v in total.items() if b == name and d > 0)
+        print(f"{name:36s} {down:11d} {up:10d} {up - down:+5d}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
