@@ -44,7 +44,7 @@ class ClusteringParameters:
     approach_steer: float = 2.0
     approach_limit_mm: float = 40.0
     central_threshold: int = 900
-    lateral_threshold: int = 100  # at 200, arrays met side-on passed for seeds twice as often
+    lateral_threshold: int = 100  # the lower, the fewer arrays of seeds met side-on pass for a seed
     wide_share: float = 0.15
     wobble_speed: int = 4
     wobble_angle_deg: float = 30.0

@@ -8,7 +8,7 @@
 
   <default>
     <default class="seed">
-      <geom type="cylinder" contype="1" conaffinity="5" condim="6" friction="0.5 0.005 0.00025" priority="1" solref="0.01 1" solimp="0.95 0.99 0.001"/>
+      <geom type="cylinder" contype="1" conaffinity="5" condim="6" friction="0.3 0.005 0.00025" priority="1" solref="0.01 1" solimp="0.95 0.99 0.001"/>
     </default>
   </default>
 
