@@ -324,7 +324,7 @@ class ClusteringController:
             yield
         self._drive(robot, 0, 0)
         robot.set_arm_position(ARM_DOWN)
-        yield from self._wait(p.finger_time)
+        yield from self._wait(p.finger_time)  # the last few mm down to the floor
         robot.set_fingers(False)
         yield from self._wait(p.finger_time)
         yield from self._move_back(robot, 5.0)  # let the fingers clear the seed
