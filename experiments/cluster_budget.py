@@ -18,19 +18,16 @@ from pathlib import Path
 
 import numpy as np
 
-from controllers.clustering import ClusteringController
 from experiments.experiment import Experiment, ExperimentError
-from experiments.runner import replication_world
+from experiments.runner import replication_simulation
 from mjsim.clusters import measure, seed_centres
-from mjsim.simulation import SENSING_PERIOD, Simulation
+from mjsim.simulation import SENSING_PERIOD
 
 
 def cluster_budget(experiment: Experiment, index: int) -> collections.Counter:
     """Counts of (behaviour, change in the number of clusters) over one replication."""
-    world, rng, robot_seqs = replication_world(experiment, index)
-    params = experiment.controller_parameters()
-    controllers = [ClusteringController(np.random.default_rng(s), params) for s in robot_seqs]
-    sim = Simulation(world, rng, controllers, control_period=params.control_period)
+    sim = replication_simulation(experiment, index)
+    world, controllers = sim.world, sim.controllers
     centres = seed_centres(world)
     clusters = measure(centres, experiment.cluster_distance).n_clusters
     changes = collections.Counter()

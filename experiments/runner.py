@@ -50,14 +50,20 @@ def replication_world(experiment: Experiment, index: int):
     return build_world(config, rng), rng, robot_seqs
 
 
+def replication_simulation(experiment: Experiment, index: int) -> Simulation:
+    """Replication ``index`` ready to run: its world, with the clustering controller on every robot."""
+    world, rng, robot_seqs = replication_world(experiment, index)
+    params = experiment.controller_parameters()
+    controllers = [ClusteringController(np.random.default_rng(s), params) for s in robot_seqs]
+    return Simulation(world, rng, controllers, control_period=params.control_period)
+
+
 def run_replication(experiment: Experiment, index: int, progress: Callable[[float], None] | None = None,
                     keep_world: bool = False) -> Replication:
     """Simulate one replication; ``progress(seconds)`` is called every simulated second."""
     started = time.perf_counter()
-    world, rng, robot_seqs = replication_world(experiment, index)
-    params = experiment.controller_parameters()
-    controllers = [ClusteringController(np.random.default_rng(s), params) for s in robot_seqs]
-    sim = Simulation(world, rng, controllers, control_period=params.control_period)
+    sim = replication_simulation(experiment, index)
+    world, controllers = sim.world, sim.controllers
     result = Replication(index=index)
 
     carried = seed_centres(world)[:, 2] > CARRIED_HEIGHT
