@@ -6,7 +6,7 @@
 <mujoco model="khepera">
   <compiler angle="radian" meshdir="assets" autolimits="true"/>
 
-  <option integrator="implicitfast" cone="elliptic" impratio="10"/>
+  <option integrator="implicitfast" cone="elliptic" impratio="100"/>
 
   <default>
     <default class="khepera">
@@ -53,7 +53,7 @@
         <velocity kv="0.002" forcerange="-0.0006 0.0006" ctrlrange="-140 140"/>
       </default>
       <default class="finger_servo">
-        <position kp="60" dampratio="1" forcerange="-0.4 0.4" ctrlrange="0.002 0.025"/>
+        <position kp="60" dampratio="1" forcerange="-0.4 0.4" ctrlrange="0.002 0.025" timeconst="0.3"/>
       </default>
     </default>
   </default>

@@ -78,3 +78,29 @@ def test_pick_up_carry_and_put_down_a_seed(rng, heading):
     robot_xy = world.robot_poses()[0][:2]
     assert np.linalg.norm(robot_xy - np.array([x0, y0])) > 0.1
     assert warnings_of(world.data) == {}
+
+
+def test_a_held_seed_does_not_creep_out_of_the_fingers(rng):
+    """Soft contacts let a gripped object creep under a steady load; the grip must stop that."""
+    world = build_world(WorldConfig(arena=0.8, robots=1, seeds=1), rng)
+    world.place_robot(0, 0.0, 0.0, 0.0)
+    world.place_seed(0, 0.075, 0.0)
+    sim = Simulation(world, rng)
+    robot = sim.robots[0]
+    seed_body = world.seed_body_ids[0]
+    robot.set_arm_position(255)
+    robot.set_fingers(False)
+    sim.run(1.0)
+    robot.set_speed(2, 2)
+    while not robot.object_in_gripper() and sim.time < 5:
+        sim.tick()
+    sim.run(0.1)
+    robot.set_speed(0, 0)
+    robot.set_fingers(True)
+    sim.run(0.5)
+    robot.set_arm_position(180)
+    sim.run(1.5)
+    held = world.data.xpos[seed_body][2]
+    assert held > 0.03
+    sim.run(30.0)
+    assert held - world.data.xpos[seed_body][2] < 0.0005  # under 0.5 mm in 30 s (2 mm at impratio 10)

@@ -30,7 +30,7 @@ def test_two_kheperas_in_a_users_own_scene():
     """The robot file drops into any MjSpec scene, as often as wanted, with a prefix each."""
     scene = mujoco.MjSpec.from_string("""
       <mujoco>
-        <option timestep="0.004" integrator="implicitfast" cone="elliptic" impratio="10"/>
+        <option timestep="0.004" integrator="implicitfast" cone="elliptic" impratio="100"/>
         <worldbody>
           <light pos="0 0 1"/>
           <geom name="ground" type="plane" size="1 1 0.1"/>
