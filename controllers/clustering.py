@@ -68,7 +68,7 @@ class ClusteringParameters:
     pickup_centre_mm: float = 5.0  # on from where the seed cuts the optical barrier, to centre it
     drop_back_mm: float = 50.0  # far enough that the seed coming down clears the one found ...
     drop_forward_mm: float = 24.0  # ... then carried forward to land a few mm short of it ...
-    drop_carry_position: int = 248  # ... with the arm this low: the seed just clears the floor
+    drop_carry_position: int = 240  # ... with the arm this low: the seed clears the floor by about 5 mm
     arm_time: float = 0.9  # the arm travels between up and down in this time
     arm_up: int = ARM_UP  # arm position while searching and carrying
     finger_time: float = 0.4
@@ -171,8 +171,10 @@ class ClusteringController:
     # Layer 1 -------------------------------------------------------------------------------------------
     def _search(self, robot: Khepera):
         p = self.p
-        if abs(robot.arm_position() - p.arm_up) > 5:
+        if abs(robot.arm_position() - p.arm_up) > 5:  # left low by layer 0: lift it before driving on
+            self._drive(robot, 0, 0)
             robot.set_arm_position(p.arm_up)
+            yield from self._wait(p.arm_time)
         while True:
             if max(robot.proximity()[i] for i in FRONT) > p.notice_threshold:
                 self.behaviour_name = "discriminating"
@@ -308,7 +310,7 @@ class ClusteringController:
         The held seed tilts with the arm, and on the way down its lower end sweeps forward, over the
         height of a standing seed, to about 70 mm from the robot's centre, while it lands at about 45 mm.
         Lowered right behind the seed found, it would knock it over; so the robot backs off, lowers the
-        seed until it just clears the floor, carries it on, and only then puts it down and lets go.
+        seed until it nearly touches the floor, carries it on, and only then puts it down and lets go.
         """
         p = self.p
         yield from self._close_in(robot)
