@@ -1,0 +1,20 @@
+"""The pick-up bench: a robot taking a seed out of a cluster of three, in contact dynamics."""
+
+import numpy as np
+
+from controllers.clustering import ClusteringParameters
+from experiments.pickup_bench import main, pickup_trial
+
+
+def test_the_controller_picks_seeds_out_of_a_cluster_and_the_bench_repeats_itself():
+    trials = [pickup_trial(ClusteringParameters(), np.random.default_rng(s)) for s in range(4)]
+    assert sum(t.picked for t in trials) >= 2
+    assert all(0 <= t.lying <= 3 for t in trials)
+    assert pickup_trial(ClusteringParameters(), np.random.default_rng(2)) == trials[2]
+
+
+def test_the_bench_refuses_bad_input(capsys):
+    assert main(["no_such_experiment.toml"]) == 2
+    assert "no experiment file" in capsys.readouterr().err
+    assert main(["--trials", "0"]) == 2
+    assert "at least 1" in capsys.readouterr().err
