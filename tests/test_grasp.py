@@ -15,18 +15,13 @@ def seed_tilt(world):
     return math.degrees(math.acos(min(1.0, axis[2])))
 
 
-@pytest.mark.parametrize("heading", [0.0, 1.2])
-def test_pick_up_carry_and_put_down_a_seed(rng, heading):
+def grip_a_seed(rng, x, y, heading, lift_time=1.0):
+    """A robot at (x, y) drives its open fingers onto a seed 75 mm ahead, closes them and lifts the arm."""
     world = build_world(WorldConfig(arena=1.2, robots=1, seeds=1), rng)
-    assert world.model.neq == 0  # nothing but contact can hold the seed
-    x0, y0 = -0.3, -0.1
-    world.place_robot(0, x0, y0, heading)
-    ahead = np.array([math.cos(heading), math.sin(heading)])
-    world.place_seed(0, *(np.array([x0, y0]) + 0.075 * ahead))
+    world.place_robot(0, x, y, heading)
+    world.place_seed(0, x + 0.075 * math.cos(heading), y + 0.075 * math.sin(heading))
     sim = Simulation(world, rng)
     robot = sim.robots[0]
-    seed_body = world.seed_body_ids[0]
-
     robot.set_arm_position(255)
     robot.set_fingers(False)
     sim.run(1.0)
@@ -41,7 +36,17 @@ def test_pick_up_carry_and_put_down_a_seed(rng, heading):
     sim.run(0.5)
     assert robot.fingers_closed()
     robot.set_arm_position(180)
-    sim.run(1.0)
+    sim.run(lift_time)
+    return world, sim
+
+
+@pytest.mark.parametrize("heading", [0.0, 1.2])
+def test_pick_up_carry_and_put_down_a_seed(rng, heading):
+    x0, y0 = -0.3, -0.1
+    world, sim = grip_a_seed(rng, x0, y0, heading)
+    assert world.model.neq == 0  # nothing but contact can hold the seed
+    robot = sim.robots[0]
+    seed_body = world.seed_body_ids[0]
     assert world.data.xpos[seed_body][2] > 0.010  # lifted at least 10 mm off the floor
 
     start = world.robot_poses()[0]
@@ -82,25 +87,8 @@ def test_pick_up_carry_and_put_down_a_seed(rng, heading):
 
 def test_a_held_seed_does_not_creep_out_of_the_fingers(rng):
     """Soft contacts let a gripped object creep under a steady load; the grip must stop that."""
-    world = build_world(WorldConfig(arena=0.8, robots=1, seeds=1), rng)
-    world.place_robot(0, 0.0, 0.0, 0.0)
-    world.place_seed(0, 0.075, 0.0)
-    sim = Simulation(world, rng)
-    robot = sim.robots[0]
-    seed_body = world.seed_body_ids[0]
-    robot.set_arm_position(255)
-    robot.set_fingers(False)
-    sim.run(1.0)
-    robot.set_speed(2, 2)
-    while not robot.object_in_gripper() and sim.time < 5:
-        sim.tick()
-    sim.run(0.1)
-    robot.set_speed(0, 0)
-    robot.set_fingers(True)
-    sim.run(0.5)
-    robot.set_arm_position(180)
-    sim.run(1.5)
-    held = world.data.xpos[seed_body][2]
+    world, sim = grip_a_seed(rng, 0.0, 0.0, 0.0, lift_time=1.5)
+    held = world.data.xpos[world.seed_body_ids[0]][2]
     assert held > 0.03
     sim.run(30.0)
-    assert held - world.data.xpos[seed_body][2] < 0.0005  # under 0.5 mm in 30 s (2 mm at impratio 10)
+    assert held - world.data.xpos[world.seed_body_ids[0]][2] < 0.0005  # under 0.5 mm in 30 s (2 mm at impratio 10)
