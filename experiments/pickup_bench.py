@@ -1,11 +1,11 @@
 """Picking a seed out of a small cluster: how often it succeeds and how often a seed is knocked over.
 
 One robot with the clustering controller drives at a cluster of three seeds: the one it meets first, within
-12 mm of its axis, and two neighbours 17 to 23 mm from it on the far side and flanks. The trial ends when
-the robot has picked something up and turned away, or after 12 simulated seconds. Seeds lying on their
-side at the end were knocked over; in the swarm they mostly stay lone clusters. This isolates the pick-up
-from the swarm's noise: tuning the pick-up against the 5-replication run alone cannot tell a 0.2 change
-in mean cluster size from chance.
+12 mm of its axis, and two neighbours 17 to 23 mm from it, the first of them on its far half. The trial
+ends when the robot has picked something up and turned away, or after 12 simulated seconds. Seeds lying
+on their side at the end were knocked over. This isolates the pick-up from the swarm's noise: the
+5-replication run alone cannot tell a 0.2 change in mean cluster size from chance. 100 trials take about
+a minute.
 
     python -m experiments.pickup_bench [EXPERIMENT.toml] [--trials N] [--seed S]
 """
@@ -62,7 +62,7 @@ def pickup_trial(params: ClusteringParameters, rng: np.random.Generator) -> Pick
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("experiment", nargs="?", type=Path, help="experiment file (TOML) for the controller")
-    parser.add_argument("--trials", type=int, default=24)
+    parser.add_argument("--trials", type=int, default=100)
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
     try:
