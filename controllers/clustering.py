@@ -16,6 +16,7 @@ step; layer 0 may replace the running behaviour at any step.
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 from typing import Iterator
 
@@ -99,7 +100,9 @@ class ClusteringController:
         self._behaviour: Iterator | None = None
         self._last_encoders: tuple[int, int] | None = None
         self._commanded = [0, 0]
-        self._stuck_window: list[tuple[float, float]] = []
+        # encoder pulses moved, and pulses the wheel commands asked for, over the last ``stuck_time``
+        self._moved: deque[int] = deque(maxlen=params.steps(params.stuck_time))
+        self._expected: deque[float] = deque(maxlen=params.steps(params.stuck_time))
         self.decisions: list[str] = []  # what each discrimination concluded, for studies
         self._steps = 0
         self._discrimination_started: int | None = None
@@ -121,7 +124,8 @@ class ClusteringController:
         self._discrimination_started = None
         self.behaviour_name = name
         self._behaviour = behaviour
-        self._stuck_window.clear()
+        self._moved.clear()
+        self._expected.clear()
 
     def _drive(self, robot: Khepera, left: float, right: float) -> None:
         self._commanded = [int(round(left)), int(round(right))]
@@ -145,12 +149,11 @@ class ClusteringController:
         if self._last_encoders is not None and self.behaviour_name != "avoiding deadlock":
             moved = sum(abs(a - b) for a, b in zip(encoders, self._last_encoders))
             expected = sum(abs(c) for c in self._commanded) * self.p.control_period * 100.0
-            self._stuck_window.append((moved, expected))
-            window = self._stuck_window[-self.p.steps(self.p.stuck_time):]
-            self._stuck_window = window
-            total_expected = sum(e for _, e in window)
-            if (len(window) == self.p.steps(self.p.stuck_time) and total_expected > 0
-                    and sum(m for m, _ in window) < self.p.stuck_fraction * total_expected):
+            self._moved.append(moved)
+            self._expected.append(expected)
+            total_expected = sum(self._expected)
+            if (len(self._moved) == self._moved.maxlen and total_expected > 0
+                    and sum(self._moved) < self.p.stuck_fraction * total_expected):
                 self._last_encoders = encoders
                 return True
         self._last_encoders = encoders
