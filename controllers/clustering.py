@@ -204,7 +204,7 @@ class ClusteringController:
             if self._travelled_mm(robot, start) > p.approach_limit_mm:
                 break
             turn = np.clip(((s[0] + s[1] + s[2]) - (s[3] + s[4] + s[5])) / 1023.0, -1, 1) * p.approach_steer
-            self._drive(robot, p.approach_speed - turn, p.approach_speed + turn)
+            self._creep(robot, turn)
             yield
         centred = wide = 0
         for direction, share in ((1, 1.0), (-1, 2.0), (1, 1.0)):  # wobble: left, right, back to centre
@@ -275,7 +275,7 @@ class ClusteringController:
             if min(s[2], s[3]) >= p.close_in_threshold:
                 break
             turn = (s[2] - s[3]) / 1023.0 * p.approach_steer
-            self._drive(robot, p.approach_speed - turn, p.approach_speed + turn)
+            self._creep(robot, turn)
             yield
         self._drive(robot, 0, 0)
 
@@ -358,6 +358,10 @@ class ClusteringController:
             if (abs(now[0] - start[0]) + abs(now[1] - start[1])) / 2 >= arc:
                 return
             yield
+
+    def _creep(self, robot: Khepera, turn: float) -> None:
+        """Forward at the approach speed, turning left for positive ``turn``."""
+        self._drive(robot, self.p.approach_speed - turn, self.p.approach_speed + turn)
 
     def _travelled_mm(self, robot: Khepera, start: tuple[int, int]) -> float:
         now = robot.encoders()

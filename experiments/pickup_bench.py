@@ -77,8 +77,9 @@ def main(argv: list[str] | None = None) -> int:
     trials = [pickup_trial(params, rng) for rng in rngs]
     picked = sum(t.picked for t in trials)
     knocked = sum(t.lying > 0 for t in trials)
+    lying = sum(t.lying for t in trials)
     print(f"{args.trials} pick-ups from a cluster of 3: {picked} picked a seed up ({picked / args.trials:.2f}), "
-          f"{knocked} left a seed lying ({knocked / args.trials:.2f}), {sum(t.lying for t in trials)} seeds lying in all")
+          f"{knocked} left a seed lying ({knocked / args.trials:.2f}), {lying} seeds lying in all")
     return 0
 
 

@@ -177,6 +177,7 @@ class IRSensors:
         self._dist = np.zeros(shape)
         self._normal = np.zeros(shape + (3,))
         self._dirs = np.zeros(shape + (3,))
+        self._robot_of_ray = np.arange(n)[:, None, None]
         data = world.data
         self._casts = [(data.cam_xpos[cam], self._dirs[r, k].reshape(-1), int(world.robot_body_ids[r]),
                         self._geomid[r, k], self._dist[r, k], self._normal[r, k].reshape(-1))
@@ -192,8 +193,7 @@ class IRSensors:
             mujoco.mj_multiRay(model, data, origin, dirs, RAY_GROUPS, 1, body, geomid, dist, normal,
                                nray, MAX_RANGE)
         geomid, dist, normal, dirs = self._geomid, self._dist, self._normal, self._dirs
-        robot_of_ray = np.arange(len(self._cams))[:, None, None]
-        own = np.argwhere((geomid >= 0) & (self._geom_robot[np.maximum(geomid, 0)] == robot_of_ray))
+        own = np.argwhere((geomid >= 0) & (self._geom_robot[np.maximum(geomid, 0)] == self._robot_of_ray))
         for r, k, j in own:
             origin = data.cam_xpos[self._cams[r, k]]
             geomid[r, k, j], dist[r, k, j], normal[r, k, j] = self._past_own_parts(
