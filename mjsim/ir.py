@@ -13,7 +13,9 @@ sharp fall to zero the real sensors show at 31 to 37 mm, the clip their saturati
 ``mjsim/data/khepera_wall_response.csv`` for the lobe the model actually has; the spread of the
 per-sensor gains is fitted from the same table.
 
-Rays skip the robot's own parts (its body and band, wheels, arm, fingers) and visual meshes.
+Rays skip the robot's own parts (its body and band, wheels, arm, fingers) and visual meshes, and see
+nothing farther than ``MAX_RANGE``. They are cast by ``mjsim.raycast``, all sensors of all robots in one
+call.
 """
 
 from __future__ import annotations
@@ -26,11 +28,11 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from mjsim import assets
+from mjsim import assets, raycast
 
 N_SENSORS = 8
 MAX_COUNT = 1023
-MAX_RANGE = 0.15  # m; beyond it even the reflecting band stays under the threshold
+MAX_RANGE = 0.15  # m; beyond it even the reflecting band stays under the threshold, and rays see nothing
 #: Geom groups the rays see: 0 and 1 for the world and seeds, 3 for the robots' collision geoms.
 RAY_GROUPS = np.array([1, 1, 0, 1, 0, 0], dtype=np.uint8)
 FIT_RANGE_MM = (17.0, 37.0)
@@ -164,63 +166,44 @@ class IRSensors:
         if unknown:
             raise ValueError(f"no reflectance for surfaces {sorted(unknown)}")
         self._reflectance = np.array([params.reflectance[s] for s in world.geom_surface])
-        self._geom_robot = world.geom_robot
         sizes = {len(lobe.weights) for lobe in self.lobes}
         if len(sizes) != 1:
             raise ValueError("every IR camera must have the same resolution")
         nray = sizes.pop()
         self._local_dirs = np.stack([lobe.directions for lobe in self.lobes])  # (8, nray, 3)
         self._weights = np.stack([lobe.weights for lobe in self.lobes])  # (8, nray)
-        # One buffer for all robots' rays; each mj_multiRay call writes into its own views of it.
-        shape = (n, N_SENSORS, nray)
-        self._geomid = np.zeros(shape, dtype=np.int32)
-        self._dist = np.zeros(shape)
-        self._normal = np.zeros(shape + (3,))
-        self._dirs = np.zeros(shape + (3,))
-        self._robot_of_ray = np.arange(n)[:, None, None]
-        data = world.data
-        self._casts = [(data.cam_xpos[cam], self._dirs[r, k].reshape(-1), int(world.robot_body_ids[r]),
-                        self._geomid[r, k], self._dist[r, k], self._normal[r, k].reshape(-1))
-                       for r in range(n) for k, cam in enumerate(self._cams[r])]
+        self._geoms = _ray_visible_geoms(model)
+        self._geom_args = (self._geoms, model.geom_type[self._geoms].astype(np.int64),
+                           model.geom_size[self._geoms], model.geom_rbound[self._geoms],
+                           world.geom_robot[self._geoms].astype(np.int64))
+        self._sensor_robot = np.repeat(np.arange(n), N_SENSORS).astype(np.int64)
+        shape = (n * N_SENSORS, nray)
+        self.hit_geom = np.zeros(shape, dtype=np.int64)
+        self.hit_distance = np.zeros(shape)
+        self.hit_cosine = np.zeros(shape)
+        self._dirs = np.zeros((n, N_SENSORS, nray, 3))
+
+    def cast(self) -> None:
+        """Cast every sensor's rays now; the nearest hits land in ``hit_geom``, ``hit_distance`` (m) and
+        ``hit_cosine`` (n_robots * 8, rays), sensor k of robot r in row 8 r + k."""
+        data = self.world.data
+        to_world = data.cam_xmat[self._cams].reshape(self._cams.shape + (3, 3)).swapaxes(2, 3)
+        np.matmul(self._local_dirs, to_world, out=self._dirs)
+        origins = data.cam_xpos[self._cams.reshape(-1)]
+        raycast.cast(origins, self._dirs.reshape(-1, self._dirs.shape[2], 3), self._sensor_robot,
+                     *self._geom_args, data.geom_xpos, data.geom_xmat, MAX_RANGE,
+                     self.hit_geom, self.hit_distance, self.hit_cosine)
 
     def irradiance(self) -> np.ndarray:
         """The irradiances (n_robots, 8) of every sensor, from rays cast now."""
-        model, data = self.world.model, self.world.data
-        to_world = data.cam_xmat[self._cams].reshape(self._cams.shape + (3, 3)).swapaxes(2, 3)
-        np.matmul(self._local_dirs, to_world, out=self._dirs)
-        nray = self._dist.shape[2]
-        for origin, dirs, body, geomid, dist, normal in self._casts:
-            mujoco.mj_multiRay(model, data, origin, dirs, RAY_GROUPS, 1, body, geomid, dist, normal,
-                               nray, MAX_RANGE)
-        geomid, dist, normal, dirs = self._geomid, self._dist, self._normal, self._dirs
-        own = np.argwhere((geomid >= 0) & (self._geom_robot[np.maximum(geomid, 0)] == self._robot_of_ray))
-        for r, k, j in own:
-            origin = data.cam_xpos[self._cams[r, k]]
-            geomid[r, k, j], dist[r, k, j], normal[r, k, j] = self._past_own_parts(
-                origin, dirs[r, k, j], int(geomid[r, k, j]), float(dist[r, k, j]), int(r))
-        hit = geomid >= 0
-        incidence = np.abs(np.sum(normal * dirs, axis=3))
-        r_mm = np.where(hit, dist, 1.0) * 1000.0
-        contribution = (self._weights * self._reflectance[geomid] * incidence
+        self.cast()
+        n, nray = self._cams.shape[0], self.hit_geom.shape[1]
+        geom = self.hit_geom.reshape(n, N_SENSORS, nray)
+        hit = geom >= 0
+        r_mm = self.hit_distance.reshape(n, N_SENSORS, nray) * 1000.0
+        contribution = (self._weights * self._reflectance[geom] * self.hit_cosine.reshape(n, N_SENSORS, nray)
                         / np.maximum(r_mm + self.response.offset_mm, 1.0) ** 2)
         return np.sum(np.where(hit, contribution, 0.0), axis=2)
-
-    def _past_own_parts(self, origin, direction, geom, dist, robot):
-        """Continue a ray that hit the robot's own arm, fingers or wheels, as if they were transparent."""
-        model, data = self.world.model, self.world.data
-        travelled = 0.0
-        geomid = np.array([geom], dtype=np.int32)
-        normal = np.zeros(3)
-        for _ in range(4):
-            travelled += dist + 1e-6
-            point = origin + direction * travelled
-            dist = mujoco.mj_ray(model, data, point, direction, RAY_GROUPS, 1,
-                                 int(model.geom_bodyid[geomid[0]]), geomid, normal)
-            if geomid[0] < 0 or self._geom_robot[geomid[0]] != robot:
-                break
-        if geomid[0] < 0 or self._geom_robot[geomid[0]] == robot:
-            return -1, -1.0, np.zeros(3)
-        return geomid[0], travelled + dist, normal
 
     def read(self) -> np.ndarray:
         """Counts (n_robots, 8) as the real sensors would report them now: integers 0..1023."""
@@ -228,3 +211,25 @@ class IRSensors:
         if not self.nominal:
             signal = signal + self.rng.normal(0.0, self.params.noise_sd, size=signal.shape)
         return np.clip(np.rint(signal), 0, MAX_COUNT).astype(int)
+
+
+def _ray_visible_geoms(model: mujoco.MjModel) -> np.ndarray:
+    """Ids of the geoms the IR rays see: planes, and geoms of the groups in ``RAY_GROUPS`` not made invisible.
+
+    Raises:
+      ValueError: for a visible geom of a type the caster does not handle (a mesh, say).
+    """
+    visible = []
+    for g in range(model.ngeom):
+        kind = int(model.geom_type[g])
+        group = min(int(model.geom_group[g]), len(RAY_GROUPS) - 1)
+        mat = int(model.geom_matid[g])
+        alpha = model.mat_rgba[mat][3] if mat >= 0 else model.geom_rgba[g][3]
+        if (kind != raycast.PLANE and not RAY_GROUPS[group]) or alpha == 0:
+            continue
+        if kind not in raycast.SUPPORTED:
+            raise ValueError(f"the IR rays see geom {model.geom(g).name or g} (group {group}), a "
+                             f"{mujoco.mjtGeom(kind).name[7:].lower()}; they handle only "
+                             f"{', '.join(raycast.SUPPORTED.values())} geoms (move it to group 2 to hide it)")
+        visible.append(g)
+    return np.array(visible, dtype=np.int64)

@@ -1,0 +1,175 @@
+"""Casting the IR sensors' rays against a world's primitive geoms, compiled with numba.
+
+``mujoco.mj_multiRay`` casts the rays of one origin per call, and its fixed cost per call (about 8 us
+here, for the bounding angles of every geom) outweighs the rays themselves when each of 24 sensors casts
+27 rays every 20 ms. ``cast`` does every sensor of every robot in one call: for each sensor it keeps the
+geoms that come within ``cutoff`` of its origin, then intersects each ray with them analytically and
+reports the nearest hit within ``cutoff``, its distance and the cosine of its incidence.
+``tests/test_raycast.py`` checks it against MuJoCo's ``mju_rayGeom`` and ``mj_multiRay``, hit for hit.
+
+Geoms are looked up in ``geoms`` (their ids); a geom whose ``owner`` equals a sensor's robot is invisible
+to that sensor (a robot does not see its own body, wheels, arm or fingers).
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numba
+import numpy as np
+
+PLANE = int(mujoco.mjtGeom.mjGEOM_PLANE)
+SPHERE = int(mujoco.mjtGeom.mjGEOM_SPHERE)
+CAPSULE = int(mujoco.mjtGeom.mjGEOM_CAPSULE)
+CYLINDER = int(mujoco.mjtGeom.mjGEOM_CYLINDER)
+BOX = int(mujoco.mjtGeom.mjGEOM_BOX)
+SUPPORTED = {PLANE: "plane", SPHERE: "sphere", CAPSULE: "capsule", CYLINDER: "cylinder", BOX: "box"}
+_EPS = 1e-15  # as mjMINVAL
+
+
+@numba.njit(cache=True, nogil=True)
+def _nearest_root(a, b, c):
+    """The smallest non-negative x with a x^2 + 2 b x + c = 0, or -1."""
+    det = b * b - a * c
+    if det < _EPS:
+        return -1.0
+    det = np.sqrt(det)
+    x0 = (-b - det) / a
+    if x0 >= 0:
+        return x0
+    x1 = (-b + det) / a
+    return x1 if x1 >= 0 else -1.0
+
+
+@numba.njit(cache=True, nogil=True)
+def _hit(kind, s0, s1, s2, p, v, normal):
+    """Distance along the ray p + x v (geom frame, v a unit vector) to a geom of sizes s0, s1, s2, or -1.
+
+    Writes the surface normal at the hit (geom frame) into ``normal``.
+    """
+    if kind == PLANE:
+        if v[2] > -_EPS:
+            return -1.0
+        x = -p[2] / v[2]
+        if x < 0 or (s0 > 0 and abs(p[0] + x * v[0]) > s0) or (s1 > 0 and abs(p[1] + x * v[1]) > s1):
+            return -1.0
+        normal[0], normal[1], normal[2] = 0.0, 0.0, 1.0
+        return x
+    if kind == SPHERE:
+        x = _nearest_root(1.0, p[0] * v[0] + p[1] * v[1] + p[2] * v[2],
+                          p[0] * p[0] + p[1] * p[1] + p[2] * p[2] - s0 * s0)
+        if x >= 0:
+            for k in range(3):
+                normal[k] = (p[k] + x * v[k]) / s0
+        return x
+    if kind == BOX:
+        half = (s0, s1, s2)
+        best = -1.0
+        for axis in range(3):
+            if abs(v[axis]) <= _EPS:
+                continue
+            j, k = (axis + 1) % 3, (axis + 2) % 3
+            for side in (-1.0, 1.0):
+                x = (side * half[axis] - p[axis]) / v[axis]
+                if x >= 0 and (best < 0 or x < best) and abs(p[j] + x * v[j]) <= half[j] \
+                        and abs(p[k] + x * v[k]) <= half[k]:
+                    best = x
+                    normal[0], normal[1], normal[2] = 0.0, 0.0, 0.0
+                    normal[axis] = side
+        return best
+    # cylinder and capsule (radius s0, half-length s1 along z): the round side first
+    best = -1.0
+    a = v[0] * v[0] + v[1] * v[1]
+    if a > _EPS:
+        x = _nearest_root(a, v[0] * p[0] + v[1] * p[1], p[0] * p[0] + p[1] * p[1] - s0 * s0)
+        if x >= 0 and abs(p[2] + x * v[2]) <= s1:
+            best = x
+            normal[0], normal[1], normal[2] = (p[0] + x * v[0]) / s0, (p[1] + x * v[1]) / s0, 0.0
+    if kind == CYLINDER:
+        if abs(v[2]) > _EPS:
+            for side in (-1.0, 1.0):
+                x = (side * s1 - p[2]) / v[2]
+                if x >= 0 and (best < 0 or x < best):
+                    qx, qy = p[0] + x * v[0], p[1] + x * v[1]
+                    if qx * qx + qy * qy <= s0 * s0:
+                        best = x
+                        normal[0], normal[1], normal[2] = 0.0, 0.0, side
+        return best
+    for side in (-1.0, 1.0):  # capsule: the hemispheres at its ends
+        cz = p[2] - side * s1
+        x = _nearest_root(1.0, p[0] * v[0] + p[1] * v[1] + cz * v[2],
+                          p[0] * p[0] + p[1] * p[1] + cz * cz - s0 * s0)
+        if x >= 0 and side * (p[2] + x * v[2]) >= s1 and (best < 0 or x < best):
+            best = x
+            normal[0], normal[1] = (p[0] + x * v[0]) / s0, (p[1] + x * v[1]) / s0
+            normal[2] = (cz + x * v[2]) / s0
+    return best
+
+
+@numba.njit(cache=True, nogil=True)
+def _lower_bound(kind, size, i, rbound, xpos, xmat, g, ox, oy, oz):
+    """A lower bound of the distance from point o to geom g (row i of the geoms); exact for boxes and planes."""
+    dx, dy, dz = ox - xpos[g, 0], oy - xpos[g, 1], oz - xpos[g, 2]
+    if kind == PLANE:
+        return abs(xmat[g, 2] * dx + xmat[g, 5] * dy + xmat[g, 8] * dz)
+    if kind == BOX:
+        outside = 0.0
+        for k in range(3):
+            excess = abs(xmat[g, k] * dx + xmat[g, 3 + k] * dy + xmat[g, 6 + k] * dz) - size[i, k]
+            if excess > 0:
+                outside += excess * excess
+        return np.sqrt(outside)
+    return np.sqrt(dx * dx + dy * dy + dz * dz) - rbound
+
+
+@numba.njit(cache=True, nogil=True)
+def cast(origins, directions, sensor_robot, geoms, kind, size, rbound, owner, xpos, xmat, cutoff,
+         out_geom, out_dist, out_cos):
+    """Cast every sensor's rays; nearest hit per ray.
+
+    Args:
+      origins: (S, 3) sensor positions, world frame.
+      directions: (S, N, 3) unit ray directions, world frame.
+      sensor_robot: (S,) the robot each sensor belongs to.
+      geoms: (G,) ids of the geoms the rays may hit; kind, size (G, 3), rbound and owner (-1 for none)
+        are theirs, in the same order.
+      xpos, xmat: the world's ``data.geom_xpos`` (ngeom, 3) and ``data.geom_xmat`` (ngeom, 9).
+      cutoff: the range (m): hits farther than this are not seen.
+      out_geom, out_dist, out_cos: (S, N) outputs: geom id (-1 for a miss), distance (-1 for a miss) and
+        the absolute cosine between the ray and the surface normal.
+    """
+    n_sensors, n_rays = out_geom.shape
+    near = np.empty(geoms.shape[0], dtype=np.int64)
+    p = np.empty(3)
+    v = np.empty(3)
+    normal = np.empty(3)
+    for s in range(n_sensors):
+        ox, oy, oz = origins[s, 0], origins[s, 1], origins[s, 2]
+        count = 0
+        for i in range(geoms.shape[0]):
+            if owner[i] != sensor_robot[s] and \
+                    _lower_bound(kind[i], size, i, rbound[i], xpos, xmat, geoms[i], ox, oy, oz) <= cutoff:
+                near[count] = i
+                count += 1
+        for r in range(n_rays):
+            vx, vy, vz = directions[s, r, 0], directions[s, r, 1], directions[s, r, 2]
+            best, best_geom, best_cos = -1.0, -1, 0.0
+            for c in range(count):
+                i = near[c]
+                g = geoms[i]
+                dx, dy, dz = ox - xpos[g, 0], oy - xpos[g, 1], oz - xpos[g, 2]
+                if kind[i] != PLANE:  # the ray must pass through the bounding sphere, ahead of its origin
+                    along = -(dx * vx + dy * vy + dz * vz)
+                    miss2 = dx * dx + dy * dy + dz * dz - along * along
+                    rb = rbound[i]
+                    if miss2 > rb * rb or along < -rb or along - rb > (best if best >= 0 else cutoff):
+                        continue
+                for k in range(3):  # into the geom's frame: R^T (o - pos) and R^T v
+                    p[k] = xmat[g, k] * dx + xmat[g, 3 + k] * dy + xmat[g, 6 + k] * dz
+                    v[k] = xmat[g, k] * vx + xmat[g, 3 + k] * vy + xmat[g, 6 + k] * vz
+                x = _hit(kind[i], size[i, 0], size[i, 1], size[i, 2], p, v, normal)
+                if 0 <= x <= cutoff and (best < 0 or x < best):
+                    best, best_geom = x, g
+                    best_cos = abs(normal[0] * v[0] + normal[1] * v[1] + normal[2] * v[2])
+            out_geom[s, r] = best_geom
+            out_dist[s, r] = best
+            out_cos[s, r] = best_cos
