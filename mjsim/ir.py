@@ -13,9 +13,9 @@ sharp fall to zero the real sensors show at 31 to 37 mm, the clip their saturati
 ``mjsim/data/khepera_wall_response.csv`` for the lobe the model actually has; the spread of the
 per-sensor gains is fitted from the same table.
 
-Rays skip the robot's own parts (its body and band, wheels, arm, fingers) and visual meshes, and see
-nothing farther than ``MAX_RANGE``. They are cast by ``mjsim.raycast``, all sensors of all robots in one
-call.
+Rays skip the robot's own parts (its body and band, wheels, arm, fingers) and visual meshes, and try only
+geoms whose bounding sphere comes within ``MAX_RANGE`` of the sensor. They are cast by ``mjsim.raycast``,
+all sensors of all robots in one call.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ from mjsim import assets, raycast
 
 N_SENSORS = 8
 MAX_COUNT = 1023
-MAX_RANGE = 0.15  # m; beyond it even the reflecting band stays under the threshold, and rays see nothing
+MAX_RANGE = 0.15  # m; beyond it even the reflecting band stays under the threshold
 #: Geom groups the rays see: 0 and 1 for the world and seeds, 3 for the robots' collision geoms.
 RAY_GROUPS = np.array([1, 1, 0, 1, 0, 0], dtype=np.uint8)
 FIT_RANGE_MM = (17.0, 37.0)

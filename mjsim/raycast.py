@@ -3,8 +3,9 @@
 ``mujoco.mj_multiRay`` casts the rays of one origin per call, and its fixed cost per call (about 8 us
 here, for the bounding angles of every geom) outweighs the rays themselves when each of 24 sensors casts
 27 rays every 20 ms. ``cast`` does every sensor of every robot in one call: for each sensor it keeps the
-geoms that come within ``cutoff`` of its origin, then intersects each ray with them analytically and
-reports the nearest hit within ``cutoff``, its distance and the cosine of its incidence.
+geoms whose bounding sphere comes within ``cutoff`` of its origin (the rule ``mj_multiRay`` applies; planes
+are always kept), then intersects each ray with them analytically and reports the nearest hit, its
+distance and the cosine of its incidence.
 ``tests/test_raycast.py`` checks it against MuJoCo's ``mju_rayGeom`` and ``mj_multiRay``, hit for hit.
 
 Geoms are looked up in ``geoms`` (their ids); a geom whose ``owner`` equals a sensor's robot is invisible
@@ -106,22 +107,6 @@ def _hit(kind, s0, s1, s2, p, v, normal):
 
 
 @numba.njit(cache=True, nogil=True)
-def _lower_bound(kind, size, i, rbound, xpos, xmat, g, ox, oy, oz):
-    """A lower bound of the distance from point o to geom g (row i of the geoms); exact for boxes and planes."""
-    dx, dy, dz = ox - xpos[g, 0], oy - xpos[g, 1], oz - xpos[g, 2]
-    if kind == PLANE:
-        return abs(xmat[g, 2] * dx + xmat[g, 5] * dy + xmat[g, 8] * dz)
-    if kind == BOX:
-        outside = 0.0
-        for k in range(3):
-            excess = abs(xmat[g, k] * dx + xmat[g, 3 + k] * dy + xmat[g, 6 + k] * dz) - size[i, k]
-            if excess > 0:
-                outside += excess * excess
-        return np.sqrt(outside)
-    return np.sqrt(dx * dx + dy * dy + dz * dz) - rbound
-
-
-@numba.njit(cache=True, nogil=True)
 def cast(origins, directions, sensor_robot, geoms, kind, size, rbound, owner, xpos, xmat, cutoff,
          out_geom, out_dist, out_cos):
     """Cast every sensor's rays; nearest hit per ray.
@@ -133,7 +118,8 @@ def cast(origins, directions, sensor_robot, geoms, kind, size, rbound, owner, xp
       geoms: (G,) ids of the geoms the rays may hit; kind, size (G, 3), rbound and owner (-1 for none)
         are theirs, in the same order.
       xpos, xmat: the world's ``data.geom_xpos`` (ngeom, 3) and ``data.geom_xmat`` (ngeom, 9).
-      cutoff: the range (m): hits farther than this are not seen.
+      cutoff: geoms whose bounding sphere lies farther than this (m) from a sensor are not tried; planes
+        always are. This is ``mj_multiRay``'s rule, so a hit can lie beyond it (on a long wall, say).
       out_geom, out_dist, out_cos: (S, N) outputs: geom id (-1 for a miss), distance (-1 for a miss) and
         the absolute cosine between the ray and the surface normal.
     """
@@ -146,10 +132,16 @@ def cast(origins, directions, sensor_robot, geoms, kind, size, rbound, owner, xp
         ox, oy, oz = origins[s, 0], origins[s, 1], origins[s, 2]
         count = 0
         for i in range(geoms.shape[0]):
-            if owner[i] != sensor_robot[s] and \
-                    _lower_bound(kind[i], size, i, rbound[i], xpos, xmat, geoms[i], ox, oy, oz) <= cutoff:
-                near[count] = i
-                count += 1
+            if owner[i] == sensor_robot[s]:
+                continue
+            if kind[i] != PLANE:
+                g = geoms[i]
+                dx, dy, dz = xpos[g, 0] - ox, xpos[g, 1] - oy, xpos[g, 2] - oz
+                reach = cutoff + rbound[i]
+                if dx * dx + dy * dy + dz * dz > reach * reach:
+                    continue
+            near[count] = i
+            count += 1
         for r in range(n_rays):
             vx, vy, vz = directions[s, r, 0], directions[s, r, 1], directions[s, r, 2]
             best, best_geom, best_cos = -1.0, -1, 0.0
@@ -161,13 +153,13 @@ def cast(origins, directions, sensor_robot, geoms, kind, size, rbound, owner, xp
                     along = -(dx * vx + dy * vy + dz * vz)
                     miss2 = dx * dx + dy * dy + dz * dz - along * along
                     rb = rbound[i]
-                    if miss2 > rb * rb or along < -rb or along - rb > (best if best >= 0 else cutoff):
+                    if miss2 > rb * rb or along < -rb or (best >= 0 and along - rb > best):
                         continue
                 for k in range(3):  # into the geom's frame: R^T (o - pos) and R^T v
                     p[k] = xmat[g, k] * dx + xmat[g, 3 + k] * dy + xmat[g, 6 + k] * dz
                     v[k] = xmat[g, k] * vx + xmat[g, 3 + k] * vy + xmat[g, 6 + k] * vz
                 x = _hit(kind[i], size[i, 0], size[i, 1], size[i, 2], p, v, normal)
-                if 0 <= x <= cutoff and (best < 0 or x < best):
+                if x >= 0 and (best < 0 or x < best):
                     best, best_geom = x, g
                     best_cos = abs(normal[0] * v[0] + normal[1] * v[1] + normal[2] * v[2])
             out_geom[s, r] = best_geom

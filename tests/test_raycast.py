@@ -21,24 +21,27 @@ PRIMITIVES = """
 
 
 def oracle(model, data, geoms, owner, robot, origin, direction):
-    """Nearest hit within range by ``mju_rayGeom`` over every geom the sensor may see."""
+    """Nearest hit by ``mju_rayGeom`` over the geoms a sensor tries: not its robot's own, and planes or
+    geoms whose bounding sphere comes within ``MAX_RANGE`` (``mj_multiRay``'s rule)."""
     best, best_geom = -1.0, -1
     for g, own in zip(geoms, owner):
-        if own == robot:
+        plane = model.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE
+        if own == robot or (not plane and np.linalg.norm(data.geom_xpos[g] - origin) > MAX_RANGE
+                            + model.geom_rbound[g]):
             continue
         x = mujoco.mju_rayGeom(data.geom_xpos[g], data.geom_xmat[g], model.geom_size[g], origin, direction,
                                int(model.geom_type[g]))
-        if 0 <= x <= MAX_RANGE and (best < 0 or x < best):
+        if x >= 0 and (best < 0 or x < best):
             best, best_geom = x, g
     return best_geom, best
 
 
 def multiray(model, data, origin, directions, exclude):
-    """Normals (n, 3), geom ids and distances of the nearest hits by ``mj_multiRay``, all groups, 1 m."""
+    """Normals (n, 3), geom ids and distances of the nearest hits by ``mj_multiRay``, all groups."""
     n = directions.shape[0]
     normal, dist, geomid = np.zeros(3 * n), np.zeros(n), np.zeros(n, np.int32)
     mujoco.mj_multiRay(model, data, origin, directions.reshape(-1), None, 1, exclude, geomid, dist, normal,
-                       n, 1.0)
+                       n, MAX_RANGE)
     return normal.reshape(n, 3), geomid, dist
 
 
@@ -70,10 +73,10 @@ def test_every_primitive_in_random_poses_against_mju_raygeom():
         directions /= np.linalg.norm(directions, axis=2, keepdims=True)
         geom, dist, cos = cast_all(model, data, geoms, owner, origins, directions, np.zeros(4, np.int64))
         for s in range(4):
-            normal, _, _ = multiray(model, data, origins[s], directions[s], exclude=-1)
+            normal, mj_geom, _ = multiray(model, data, origins[s], directions[s], exclude=-1)
             for r in range(200):
                 expected = oracle(model, data, geoms, owner, 0, origins[s], directions[s, r])
-                assert geom[s, r] == expected[0]
+                assert geom[s, r] == expected[0] == mj_geom[r]
                 assert dist[s, r] == pytest.approx(expected[1], abs=1e-12)
                 if expected[0] >= 0:
                     hits += 1
