@@ -24,9 +24,9 @@ import numpy as np
 
 from controllers.api import ARM_DOWN, ARM_UP, Khepera
 
-FRONT = (0, 1, 2, 3, 4, 5)
+FRONT = slice(0, 6)  # sensors 0 to 5
 CENTRAL = (2, 3)
-BACK = (6, 7)
+BACK = slice(6, 8)  # sensors 6 and 7
 PULSES_PER_MM = 12.0
 
 
@@ -163,7 +163,7 @@ class ClusteringController:
         p = self.p
         self._drive(robot, -p.escape_speed, -p.escape_speed)
         for _ in range(p.steps(p.escape_back_time)):
-            if max(robot.proximity()[i] for i in BACK) > p.back_obstacle_threshold:
+            if max(robot.proximity()[BACK]) > p.back_obstacle_threshold:
                 break
             yield
         side = 1 if self.rng.random() < 0.5 else -1
@@ -179,7 +179,7 @@ class ClusteringController:
             robot.set_arm_position(p.arm_up)
             yield from self._wait(p.arm_time)
         while True:
-            if max(robot.proximity()[i] for i in FRONT) > p.notice_threshold:
+            if max(robot.proximity()[FRONT]) > p.notice_threshold:
                 self.behaviour_name = "discriminating"
                 yield from self._discriminate(robot)
                 return
@@ -196,14 +196,15 @@ class ClusteringController:
         p = self.p
         start = robot.encoders()
         while True:  # approach, steering towards the object
-            s = np.array(robot.proximity())
+            s = robot.proximity()
             if min(s[2], s[3]) >= p.central_threshold:
                 break
-            if s[list(FRONT)].max() <= p.notice_threshold // 2 and self._travelled_mm(robot, start) > 5:
+            if max(s[FRONT]) <= p.notice_threshold // 2 and self._travelled_mm(robot, start) > 5:
                 return  # lost it: search again
             if self._travelled_mm(robot, start) > p.approach_limit_mm:
                 break
-            turn = np.clip(((s[0] + s[1] + s[2]) - (s[3] + s[4] + s[5])) / 1023.0, -1, 1) * p.approach_steer
+            balance = ((s[0] + s[1] + s[2]) - (s[3] + s[4] + s[5])) / 1023.0
+            turn = max(-1.0, min(1.0, balance)) * p.approach_steer
             self._creep(robot, turn)
             yield
         centred = wide = 0
@@ -239,7 +240,7 @@ class ClusteringController:
         weights_left = np.array([0.9, 0.8, 0.5, -0.5, -0.8, -0.9]) * p.avoid_gain
         clear = 0
         for _ in range(p.steps(p.avoid_max_time)):
-            s = np.array(robot.proximity())[list(FRONT)] / 1023.0
+            s = np.array(robot.proximity()[FRONT]) / 1023.0
             if s.max() * 1023 < p.avoid_clear_threshold:
                 clear += 1
                 if clear >= p.steps(p.avoid_clear_time):
@@ -259,7 +260,7 @@ class ClusteringController:
         start = robot.encoders()
         self._drive(robot, -p.back_speed, -p.back_speed)
         while self._travelled_mm(robot, start) < mm:
-            if max(robot.proximity()[i] for i in BACK) > p.back_obstacle_threshold:
+            if max(robot.proximity()[BACK]) > p.back_obstacle_threshold:
                 self._drive(robot, 0, 0)
                 return False
             yield

@@ -182,6 +182,8 @@ class IRSensors:
         self.hit_distance = np.zeros(shape)
         self.hit_cosine = np.zeros(shape)
         self._dirs = np.zeros((n, N_SENSORS, nray, 3))
+        self._sensor_weights = np.tile(self._weights, (n, 1))  # (n * 8, nray)
+        self._irradiance = np.zeros(n * N_SENSORS)
 
     def cast(self) -> None:
         """Cast every sensor's rays now; the nearest hits land in ``hit_geom``, ``hit_distance`` (m) and
@@ -197,13 +199,9 @@ class IRSensors:
     def irradiance(self) -> np.ndarray:
         """The irradiances (n_robots, 8) of every sensor, from rays cast now."""
         self.cast()
-        n, nray = self._cams.shape[0], self.hit_geom.shape[1]
-        geom = self.hit_geom.reshape(n, N_SENSORS, nray)
-        hit = geom >= 0
-        r_mm = self.hit_distance.reshape(n, N_SENSORS, nray) * 1000.0
-        contribution = (self._weights * self._reflectance[geom] * self.hit_cosine.reshape(n, N_SENSORS, nray)
-                        / np.maximum(r_mm + self.response.offset_mm, 1.0) ** 2)
-        return np.sum(np.where(hit, contribution, 0.0), axis=2)
+        raycast.irradiance(self.hit_geom, self.hit_distance, self.hit_cosine, self._sensor_weights,
+                           self._reflectance, self.response.offset_mm, self._irradiance)
+        return self._irradiance.reshape(self._cams.shape).copy()
 
     def read(self) -> np.ndarray:
         """Counts (n_robots, 8) as the real sensors would report them now: integers 0..1023."""

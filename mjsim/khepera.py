@@ -43,7 +43,7 @@ class Khepera:
         finger_range = model.actuator_ctrlrange[self._fingers[0]]
         self._finger_open, self._finger_closed = float(finger_range[1]), float(finger_range[0])
         self._finger_middle = float(np.mean(finger_range))
-        self._proximity = np.zeros(8, dtype=int)
+        self._proximity = [0] * 8
         self._speed = (0, 0)
         self.set_arm_position(self.arm_position())  # hold the arm where the world put it
         self.set_fingers(self.fingers_closed())
@@ -51,10 +51,10 @@ class Khepera:
     # Sensing -----------------------------------------------------------------------------------------
     def set_proximity(self, counts) -> None:
         """Called by the simulation at the sensing rate with this robot's 8 counts."""
-        self._proximity = np.asarray(counts, dtype=int)
+        self._proximity = np.asarray(counts, dtype=int).tolist()
 
     def proximity(self) -> list[int]:
-        return self._proximity.tolist()
+        return list(self._proximity)
 
     def encoders(self) -> tuple[int, int]:
         data = self.world.data.sensordata
@@ -77,7 +77,7 @@ class Khepera:
 
     # Commands ----------------------------------------------------------------------------------------
     def set_speed(self, left: int, right: int) -> None:
-        left, right = (int(np.clip(round(v), -MAX_SPEED, MAX_SPEED)) for v in (left, right))
+        left, right = (max(-MAX_SPEED, min(MAX_SPEED, int(round(v)))) for v in (left, right))
         self._speed = (left, right)
         ctrl = self.world.data.ctrl
         ctrl[self._wheels[0]] = self.units.speed_to_wheel_rate(left)

@@ -165,3 +165,24 @@ def cast(origins, directions, sensor_robot, geoms, kind, size, rbound, owner, xp
             out_geom[s, r] = best_geom
             out_dist[s, r] = best
             out_cos[s, r] = best_cos
+
+
+@numba.njit(cache=True, nogil=True)
+def irradiance(hit_geom, hit_dist, hit_cos, weights, reflectance, offset_mm, out):
+    """Sum each sensor's rays into its irradiance: w * reflectance * cos / max(r_mm + offset, 1)^2 per hit.
+
+    Args:
+      hit_geom, hit_dist, hit_cos: (S, N) what ``cast`` wrote.
+      weights: (S, N) the rays' weights; reflectance: (ngeom,) of every geom.
+      offset_mm: added to the distance in mm.
+      out: (S,) the irradiances.
+    """
+    n_sensors, n_rays = hit_geom.shape
+    for s in range(n_sensors):
+        total = 0.0
+        for r in range(n_rays):
+            g = hit_geom[s, r]
+            if g >= 0:
+                total += weights[s, r] * reflectance[g] * hit_cos[s, r] \
+                    / max(hit_dist[s, r] * 1000.0 + offset_mm, 1.0) ** 2
+        out[s] = total
