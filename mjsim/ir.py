@@ -170,8 +170,6 @@ class IRSensors:
         if len(sizes) != 1:
             raise ValueError("every IR camera must have the same resolution")
         nray = sizes.pop()
-        self._local_dirs = np.stack([lobe.directions for lobe in self.lobes])  # (8, nray, 3)
-        self._weights = np.stack([lobe.weights for lobe in self.lobes])  # (8, nray)
         self._geoms = _ray_visible_geoms(model)
         self._geom_args = (self._geoms, model.geom_type[self._geoms].astype(np.int64),
                            model.geom_size[self._geoms], model.geom_rbound[self._geoms],
@@ -181,20 +179,23 @@ class IRSensors:
         self.hit_geom = np.zeros(shape, dtype=np.int64)
         self.hit_distance = np.zeros(shape)
         self.hit_cosine = np.zeros(shape)
-        self._dirs = np.zeros((n, N_SENSORS, nray, 3))
-        self._sensor_weights = np.tile(self._weights, (n, 1))  # (n * 8, nray)
+        self.hit_direction = np.zeros(shape + (3,))
+        self._sensor_cams = self._cams.reshape(-1).astype(np.int64)
+        self._sensor_local_dirs = np.stack([lobe.directions for lobe in self.lobes] * n)  # (n * 8, nray, 3)
+        self._sensor_weights = np.stack([lobe.weights for lobe in self.lobes] * n)  # (n * 8, nray)
         self._irradiance = np.zeros(n * N_SENSORS)
 
     def cast(self) -> None:
-        """Cast every sensor's rays now; the nearest hits land in ``hit_geom``, ``hit_distance`` (m) and
-        ``hit_cosine`` (n_robots * 8, rays), sensor k of robot r in row 8 r + k."""
+        """Cast every sensor's rays now.
+
+        The rays' world directions land in ``hit_direction`` (n_robots * 8, rays, 3) and their nearest
+        hits in ``hit_geom``, ``hit_distance`` (m) and ``hit_cosine`` (n_robots * 8, rays); sensor k of
+        robot r is row 8 r + k.
+        """
         data = self.world.data
-        to_world = data.cam_xmat[self._cams].reshape(self._cams.shape + (3, 3)).swapaxes(2, 3)
-        np.matmul(self._local_dirs, to_world, out=self._dirs)
-        origins = data.cam_xpos[self._cams.reshape(-1)]
-        raycast.cast(origins, self._dirs.reshape(-1, self._dirs.shape[2], 3), self._sensor_robot,
-                     *self._geom_args, data.geom_xpos, data.geom_xmat, MAX_RANGE,
-                     self.hit_geom, self.hit_distance, self.hit_cosine)
+        raycast.cast(self._sensor_cams, data.cam_xpos, data.cam_xmat, self._sensor_local_dirs,
+                     self._sensor_robot, *self._geom_args, data.geom_xpos, data.geom_xmat, MAX_RANGE,
+                     self.hit_direction, self.hit_geom, self.hit_distance, self.hit_cosine)
 
     def irradiance(self) -> np.ndarray:
         """The irradiances (n_robots, 8) of every sensor, from rays cast now."""

@@ -107,19 +107,20 @@ def _hit(kind, s0, s1, s2, p, v, normal):
 
 
 @numba.njit(cache=True, nogil=True)
-def cast(origins, directions, sensor_robot, geoms, kind, size, rbound, owner, xpos, xmat, cutoff,
-         out_geom, out_dist, out_cos):
+def cast(cams, cam_xpos, cam_xmat, local_directions, sensor_robot, geoms, kind, size, rbound, owner, xpos, xmat,
+         cutoff, out_dirs, out_geom, out_dist, out_cos):
     """Cast every sensor's rays; nearest hit per ray.
 
     Args:
-      origins: (S, 3) sensor positions, world frame.
-      directions: (S, N, 3) unit ray directions, world frame.
+      cams: (S,) the sensors' camera ids; cam_xpos (ncam, 3) and cam_xmat (ncam, 9) are the world's.
+      local_directions: (S, N, 3) unit ray directions in each sensor's camera frame.
       sensor_robot: (S,) the robot each sensor belongs to.
       geoms: (G,) ids of the geoms the rays may hit; kind, size (G, 3), rbound and owner (-1 for none)
         are theirs, in the same order.
       xpos, xmat: the world's ``data.geom_xpos`` (ngeom, 3) and ``data.geom_xmat`` (ngeom, 9).
       cutoff: geoms whose bounding sphere lies farther than this (m) from a sensor are not tried; planes
         always are. This is ``mj_multiRay``'s rule, so a hit can lie beyond it (on a long wall, say).
+      out_dirs: (S, N, 3) output: the ray directions in the world frame.
       out_geom, out_dist, out_cos: (S, N) outputs: geom id (-1 for a miss), distance (-1 for a miss) and
         the absolute cosine between the ray and the surface normal.
     """
@@ -129,7 +130,13 @@ def cast(origins, directions, sensor_robot, geoms, kind, size, rbound, owner, xp
     v = np.empty(3)
     normal = np.empty(3)
     for s in range(n_sensors):
-        ox, oy, oz = origins[s, 0], origins[s, 1], origins[s, 2]
+        cam = cams[s]
+        ox, oy, oz = cam_xpos[cam, 0], cam_xpos[cam, 1], cam_xpos[cam, 2]
+        for r in range(n_rays):
+            for k in range(3):
+                out_dirs[s, r, k] = (local_directions[s, r, 0] * cam_xmat[cam, 3 * k]
+                                     + local_directions[s, r, 1] * cam_xmat[cam, 3 * k + 1]
+                                     + local_directions[s, r, 2] * cam_xmat[cam, 3 * k + 2])
         count = 0
         for i in range(geoms.shape[0]):
             if owner[i] == sensor_robot[s]:
@@ -143,7 +150,7 @@ def cast(origins, directions, sensor_robot, geoms, kind, size, rbound, owner, xp
             near[count] = i
             count += 1
         for r in range(n_rays):
-            vx, vy, vz = directions[s, r, 0], directions[s, r, 1], directions[s, r, 2]
+            vx, vy, vz = out_dirs[s, r, 0], out_dirs[s, r, 1], out_dirs[s, r, 2]
             best, best_geom, best_cos = -1.0, -1, 0.0
             for c in range(count):
                 i = near[c]

@@ -46,12 +46,15 @@ def multiray(model, data, origin, directions, exclude):
 
 
 def cast_all(model, data, geoms, owner, origins, directions, robots):
-    out = [np.zeros(directions.shape[:2], dtype=np.int64), np.zeros(directions.shape[:2]),
-           np.zeros(directions.shape[:2])]
-    raycast.cast(origins, directions, robots, geoms, model.geom_type[geoms].astype(np.int64),
-                 model.geom_size[geoms], model.geom_rbound[geoms], owner, data.geom_xpos, data.geom_xmat,
-                 MAX_RANGE, *out)
-    return out
+    """``raycast.cast`` from sensors at ``origins`` whose frames are the world's."""
+    out = [np.zeros(directions.shape), np.zeros(directions.shape[:2], dtype=np.int64),
+           np.zeros(directions.shape[:2]), np.zeros(directions.shape[:2])]
+    cam_xmat = np.tile(np.eye(3).reshape(1, 9), (len(origins), 1))
+    raycast.cast(np.arange(len(origins)), origins, cam_xmat, directions, robots, geoms,
+                 model.geom_type[geoms].astype(np.int64), model.geom_size[geoms], model.geom_rbound[geoms],
+                 owner, data.geom_xpos, data.geom_xmat, MAX_RANGE, *out)
+    assert np.array_equal(out[0], directions)
+    return out[1:]
 
 
 def test_every_primitive_in_random_poses_against_mju_raygeom():
@@ -100,7 +103,10 @@ def test_the_ir_sensors_hits_in_a_run_against_mju_raygeom_and_mj_multiray_normal
     sensors.cast()
     geoms, owner = sensors._geoms, world.geom_robot[sensors._geoms]
     origins = data.cam_xpos[sensors._cams.reshape(-1)]
-    directions = sensors._dirs.reshape(-1, sensors.hit_geom.shape[1], 3)
+    directions = sensors.hit_direction
+    local = np.stack([lobe.directions for lobe in sensors.lobes] * world.n_robots)
+    to_world = data.cam_xmat[sensors._cams.reshape(-1)].reshape(-1, 3, 3)
+    assert np.allclose(directions, np.einsum("sij,snj->sni", to_world, local), atol=1e-12)
     compared = 0
     for s in range(origins.shape[0]):
         robot = s // 8
