@@ -15,8 +15,12 @@ def seed_tilt(world):
     return math.degrees(math.acos(min(1.0, axis[2])))
 
 
-def grip_a_seed(rng, x, y, heading, lift_time=1.0):
-    """A robot at (x, y) drives its open fingers onto a seed 75 mm ahead, closes them and lifts the arm."""
+def grip_a_seed(rng, x, y, heading, lift_time=1.0, centre_mm=0.0):
+    """A robot at (x, y) drives its open fingers onto a seed 75 mm ahead, closes them and lifts the arm.
+
+    The robot stops where the seed cuts the optical barrier, or ``centre_mm`` on from there (the controller
+    goes on 5 mm, which puts the seed between the middles of the pads).
+    """
     world = build_world(WorldConfig(arena=1.2, robots=1, seeds=1), rng)
     world.place_robot(0, x, y, heading)
     world.place_seed(0, x + 0.075 * math.cos(heading), y + 0.075 * math.sin(heading))
@@ -31,6 +35,9 @@ def grip_a_seed(rng, x, y, heading, lift_time=1.0):
         if robot.object_in_gripper():
             break
     assert robot.object_in_gripper()
+    cut = robot.encoders()
+    while sum(abs(a - b) for a, b in zip(robot.encoders(), cut)) / 2 / 12.0 < centre_mm:  # 12 pulses a mm
+        sim.tick()
     robot.set_speed(0, 0)
     robot.set_fingers(True)
     sim.run(0.5)
@@ -92,3 +99,28 @@ def test_a_held_seed_does_not_creep_out_of_the_fingers(rng):
     assert held > 0.03
     sim.run(30.0)
     assert held - world.data.xpos[world.seed_body_ids[0]][2] < 0.0005  # under 0.5 mm in 30 s (2 mm at impratio 10)
+
+
+@pytest.mark.xfail(strict=True, reason="known defect: a carried seed creeps about 0.15 mm/s down and out "
+                   "of the pads while the robot turns to and fro; friction, impratio, noslip and the finger "
+                   "servo's stiffness and damping do not change the rate (see models/README.md)")
+def test_a_carried_seed_stays_put_in_the_fingers_while_the_robot_wobbles(rng):
+    """Discrimination's wobble while carrying: 60 half-turns at 4 units, every other one then 0.5 s at 10."""
+    world, sim = grip_a_seed(rng, 0.0, 0.0, 0.0, lift_time=1.5, centre_mm=5.0)
+    model, data = world.model, world.data
+    fingers = [model.body("robot0/left_finger").id, model.body("robot0/right_finger").id]
+    seed = world.seed_geom_ids[0]
+
+    def in_grip():
+        middle = data.xpos[fingers].mean(axis=0)
+        return data.xmat[fingers[0]].reshape(3, 3).T @ (data.geom_xpos[seed] - middle)
+
+    start = in_grip()
+    robot = sim.robots[0]
+    for i in range(60):
+        robot.set_speed(*((4, -4) if i % 2 else (-4, 4)))
+        sim.run(0.5)
+        if i % 2:
+            robot.set_speed(10, 10)
+            sim.run(0.5)
+    assert np.linalg.norm(in_grip() - start) < 0.002  # under 2 mm in 45 s
