@@ -1,0 +1,112 @@
+"""Where seeds get knocked over: a diagnostic for the seeds left lying on their side.
+
+Runs replications of an experiment like ``khepera run`` and notes every seed on the floor that goes from
+standing (axis within 30 degrees of vertical) to lying (beyond 60 degrees), with the behaviour of the
+robot nearest to it and whether the seed was held up within the last 3 s (a seed lost from the grip).
+Prints each topple and a count per cause. Lying seeds cannot be picked up again, so each one stays a
+cluster of its own and holds the mean cluster size down.
+
+    python -m experiments.topples [EXPERIMENT.toml] [--replications N] [--duration S]
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from experiments.experiment import Experiment, ExperimentError
+from experiments.runner import replication_simulation
+from mjsim.clusters import CARRIED_HEIGHT, seed_centres
+from mjsim.simulation import SENSING_PERIOD
+
+STANDING_DEG = 30.0
+LYING_DEG = 60.0
+LOST_WITHIN_S = 3.0
+
+
+@dataclass(frozen=True)
+class Topple:
+    replication: int
+    time_s: float
+    seed: int
+    robot: int  # the nearest robot
+    behaviour: str  # what it was doing
+    lost_from_grip: bool  # the seed was held up less than LOST_WITHIN_S before
+
+
+def seed_tilts(world) -> np.ndarray:
+    """Angles (degrees) between each seed's axis and the vertical."""
+    axis_z = world.data.geom_xmat[world.seed_geom_ids].reshape(-1, 3, 3)[:, 2, 2]
+    return np.degrees(np.arccos(np.clip(np.abs(axis_z), 0.0, 1.0)))
+
+
+class ToppleWatch:
+    """Watches a world's seeds; ``update`` returns the topples since its last call."""
+
+    def __init__(self, world, replication: int = 0):
+        self.world = world
+        self.replication = replication
+        self._standing = seed_tilts(world) < STANDING_DEG
+        self._last_held = np.full(len(world.seed_geom_ids), -np.inf)
+
+    def update(self, time: float, controllers) -> list[Topple]:
+        world = self.world
+        centres = seed_centres(world)
+        held = centres[:, 2] > CARRIED_HEIGHT
+        self._last_held[held] = time
+        tilt = seed_tilts(world)
+        found = []
+        for seed in np.flatnonzero(self._standing & (tilt > LYING_DEG) & ~held):
+            distance = np.linalg.norm(world.robot_poses()[:, :2] - centres[seed, :2], axis=1)
+            robot = int(np.argmin(distance))
+            controller = controllers[robot]
+            found.append(Topple(self.replication, round(time, 2), int(seed), robot,
+                                controller.behaviour_name + (" (carrying)" if controller.carrying else ""),
+                                bool(time - self._last_held[seed] < LOST_WITHIN_S)))
+        self._standing = (self._standing & (tilt <= LYING_DEG)) | (tilt < STANDING_DEG)
+        return found
+
+
+def topples(experiment: Experiment, index: int) -> list[Topple]:
+    """Every topple in replication ``index``."""
+    sim = replication_simulation(experiment, index)
+    watch = ToppleWatch(sim.world, index)
+    found = []
+    for _ in range(int(round(experiment.duration / SENSING_PERIOD))):
+        sim.tick()
+        found += watch.update(sim.time, sim.controllers)
+    return found
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("experiment", nargs="?", type=Path, help="experiment file (TOML)")
+    parser.add_argument("--replications", type=int, default=None)
+    parser.add_argument("--duration", type=float, default=None, help="simulated seconds")
+    args = parser.parse_args(argv)
+    try:
+        experiment = Experiment.from_toml(args.experiment) if args.experiment else Experiment()
+        experiment = experiment.with_overrides(duration=args.duration, replications=args.replications)
+    except (ExperimentError, OSError) as error:
+        print(f"khepera: {error}", file=sys.stderr)
+        return 2
+    causes = collections.Counter()
+    for index in range(experiment.replications):
+        for t in topples(experiment, index):
+            cause = t.behaviour + (", lost from the grip" if t.lost_from_grip else "")
+            causes[cause] += 1
+            print(f"replication {t.replication}, {t.time_s:7.2f} s: seed {t.seed}, robot {t.robot} {cause}")
+    print(f"{sum(causes.values())} topples in {experiment.replications} replication(s) "
+          f"of {experiment.duration:g} s")
+    for cause, count in causes.most_common():
+        print(f"{count:4d}  {cause}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
