@@ -11,13 +11,12 @@ how many changes went each way and their net sum (negative: the behaviour gather
 
 from __future__ import annotations
 
-import argparse
 import collections
 import sys
-from pathlib import Path
 
 import numpy as np
 
+from experiments.diagnostic_cli import parse_experiment
 from experiments.experiment import Experiment, ExperimentError
 from experiments.runner import replication_simulation
 from mjsim.clusters import measure, seed_centres
@@ -48,14 +47,8 @@ def cluster_budget(experiment: Experiment, index: int) -> collections.Counter:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("experiment", nargs="?", type=Path, help="experiment file (TOML)")
-    parser.add_argument("--replications", type=int, default=None)
-    parser.add_argument("--duration", type=float, default=600.0, help="simulated seconds (default 600)")
-    args = parser.parse_args(argv)
     try:
-        experiment = Experiment.from_toml(args.experiment) if args.experiment else Experiment()
-        experiment = experiment.with_overrides(duration=args.duration, replications=args.replications)
+        experiment = parse_experiment(__doc__.splitlines()[0], argv, 600.0)
     except (ExperimentError, OSError) as error:
         print(f"khepera: {error}", file=sys.stderr)
         return 2

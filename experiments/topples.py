@@ -11,14 +11,13 @@ cluster of its own and holds the mean cluster size down.
 
 from __future__ import annotations
 
-import argparse
 import collections
 import sys
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
+from experiments.diagnostic_cli import parse_experiment
 from experiments.experiment import Experiment, ExperimentError
 from experiments.runner import replication_simulation
 from mjsim.clusters import CARRIED_HEIGHT, seed_centres
@@ -84,14 +83,8 @@ def topples(experiment: Experiment, index: int) -> list[Topple]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("experiment", nargs="?", type=Path, help="experiment file (TOML)")
-    parser.add_argument("--replications", type=int, default=None)
-    parser.add_argument("--duration", type=float, default=None, help="simulated seconds")
-    args = parser.parse_args(argv)
     try:
-        experiment = Experiment.from_toml(args.experiment) if args.experiment else Experiment()
-        experiment = experiment.with_overrides(duration=args.duration, replications=args.replications)
+        experiment = parse_experiment(__doc__.splitlines()[0], argv)
     except (ExperimentError, OSError) as error:
         print(f"khepera: {error}", file=sys.stderr)
         return 2

@@ -1,0 +1,24 @@
+"""The command line the replication diagnostics share: an experiment file, --replications and --duration."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from experiments.experiment import Experiment
+
+
+def parse_experiment(description: str, argv: list[str] | None, duration: float | None = None) -> Experiment:
+    """The experiment the arguments name; ``duration`` is the default for ``--duration`` (None: the file's).
+
+    Raises:
+      ExperimentError, OSError: for a missing or malformed experiment file or an impossible override.
+    """
+    parser = argparse.ArgumentParser(description=description)
+    parser.add_argument("experiment", nargs="?", type=Path, help="experiment file (TOML)")
+    parser.add_argument("--replications", type=int, default=None)
+    parser.add_argument("--duration", type=float, default=duration,
+                        help="simulated seconds" + (f" (default {duration:g})" if duration else ""))
+    args = parser.parse_args(argv)
+    experiment = Experiment.from_toml(args.experiment) if args.experiment else Experiment()
+    return experiment.with_overrides(duration=args.duration, replications=args.replications)
