@@ -3,8 +3,8 @@
 Runs replications of an experiment like ``khepera run`` and notes every seed on the floor that goes from
 standing (axis within 30 degrees of vertical) to lying (beyond 60 degrees), with the behaviour of the
 robot nearest to it and whether the seed was held up within the last 3 s (a seed lost from the grip).
-Prints each topple and a count per cause. Lying seeds cannot be picked up again, so each one stays a
-cluster of its own and holds the mean cluster size down.
+Prints each topple and a count per cause. Lying seeds cannot be picked up again: a lone one stays a
+cluster of its own, and one in a cluster can no longer be taken out of it.
 
     python -m experiments.topples [EXPERIMENT.toml] [--replications N] [--duration S]
 """
