@@ -1,0 +1,46 @@
+"""The IR caster against mj_multiRay on the same states, timed in one run (the machine is shared and noisy).
+
+Runs the reference setting for a while, then, at each of a number of states, casts every sensor's rays
+with ``mjsim.raycast`` (one call) and with ``mujoco.mj_multiRay`` (one call per sensor, as the IR model
+did before), and prints the time per tick of each and their ratio.
+
+    python benchmarks/ir_caster.py [--states 200]
+"""
+
+import argparse
+import time
+
+import mujoco
+import numpy as np
+
+from experiments.experiment import Experiment
+from experiments.runner import replication_simulation
+from mjsim.ir import MAX_RANGE, RAY_GROUPS
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--states", type=int, default=200, help="world states to time the casts at")
+    args = parser.parse_args()
+    sim = replication_simulation(Experiment(), 0)
+    model, data, ir = sim.model, sim.data, sim.ir
+    n_rays = ir.hit_geom.shape[1]
+    geomid, dist, normal = np.zeros(n_rays, np.int32), np.zeros(n_rays), np.zeros(3 * n_rays)
+    roots = np.repeat(sim.world.robot_body_ids, 8)
+    kernel = multiray = 0.0
+    for _ in range(args.states):
+        sim.run(0.5)
+        start = time.perf_counter()
+        ir.cast()
+        kernel += time.perf_counter() - start
+        start = time.perf_counter()
+        for s, cam in enumerate(ir._sensor_cams):
+            mujoco.mj_multiRay(model, data, data.cam_xpos[cam], ir.hit_direction[s].reshape(-1), RAY_GROUPS, 1,
+                               int(roots[s]), geomid, dist, normal, n_rays, MAX_RANGE)
+        multiray += time.perf_counter() - start
+    print(f"{len(roots)} sensors x {n_rays} rays: compiled caster {kernel / args.states * 1e6:.0f} us a tick, "
+          f"mj_multiRay {multiray / args.states * 1e6:.0f} us a tick, ratio {multiray / kernel:.1f}")
+
+
+if __name__ == "__main__":
+    main()
