@@ -23,7 +23,7 @@ import numpy as np
 from controllers.clustering import ClusteringController, ClusteringParameters
 from experiments.experiment import Experiment, ExperimentError
 from mjsim import WorldConfig, build_world
-from mjsim.clusters import CARRIED_HEIGHT, seed_centres
+from mjsim.clusters import CARRIED_HEIGHT, seed_centres, seed_tilts
 from mjsim.simulation import SENSING_PERIOD, Simulation
 
 TRIAL_TIME = 12.0  # s
@@ -54,8 +54,7 @@ def pickup_trial(params: ClusteringParameters, rng: np.random.Generator) -> Pick
             break
     centres = seed_centres(world)
     on_floor = centres[:, 2] <= CARRIED_HEIGHT
-    axis_z = world.data.geom_xmat[world.seed_geom_ids].reshape(-1, 3, 3)[:, 2, 2]
-    lying = np.degrees(np.arccos(np.clip(np.abs(axis_z), 0.0, 1.0))) > LYING_TILT_DEG
+    lying = seed_tilts(world) > LYING_TILT_DEG
     return PickupTrial(picked=bool(np.any(~on_floor)), lying=int(np.sum(lying & on_floor)))
 
 

@@ -20,7 +20,7 @@ import numpy as np
 from experiments.diagnostic_cli import parse_experiment
 from experiments.experiment import Experiment, ExperimentError
 from experiments.runner import replication_simulation
-from mjsim.clusters import CARRIED_HEIGHT, seed_centres
+from mjsim.clusters import CARRIED_HEIGHT, seed_centres, seed_tilts
 from mjsim.simulation import SENSING_PERIOD
 
 STANDING_DEG = 30.0
@@ -36,12 +36,6 @@ class Topple:
     robot: int  # the nearest robot
     behaviour: str  # what it was doing
     lost_from_grip: bool  # the seed was held up less than LOST_WITHIN_S before
-
-
-def seed_tilts(world) -> np.ndarray:
-    """Angles (degrees) between each seed's axis and the vertical."""
-    axis_z = world.data.geom_xmat[world.seed_geom_ids].reshape(-1, 3, 3)[:, 2, 2]
-    return np.degrees(np.arccos(np.clip(np.abs(axis_z), 0.0, 1.0)))
 
 
 class ToppleWatch:

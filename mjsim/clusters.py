@@ -50,6 +50,12 @@ def seed_centres(world) -> np.ndarray:
     return world.data.geom_xpos[world.seed_geom_ids].copy()
 
 
+def seed_tilts(world) -> np.ndarray:
+    """Angles (degrees) between each seed's axis and the vertical: 0 standing, 90 lying on its side."""
+    axis_z = world.data.geom_xmat[world.seed_geom_ids].reshape(-1, 3, 3)[:, 2, 2]
+    return np.degrees(np.arccos(np.clip(np.abs(axis_z), 0.0, 1.0)))
+
+
 def measure(centres: np.ndarray, distance: float = DEFAULT_CLUSTER_DISTANCE) -> ClusterStats:
     """Cluster statistics from the seeds' centres (n, 3)."""
     if distance <= 0:

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from conftest import warnings_of
-from mjsim import WorldConfig, build_world
+from mjsim import WorldConfig, build_world, units
 from mjsim.simulation import Simulation
 
 
@@ -36,7 +36,7 @@ def grip_a_seed(rng, x, y, heading, lift_time=1.0, centre_mm=0.0):
             break
     assert robot.object_in_gripper()
     cut = robot.encoders()
-    while sum(abs(a - b) for a, b in zip(robot.encoders(), cut)) / 2 / 12.0 < centre_mm:  # 12 pulses a mm
+    while sum(abs(a - b) for a, b in zip(robot.encoders(), cut)) / 2 / units.PULSES_PER_MM < centre_mm:
         sim.tick()
     robot.set_speed(0, 0)
     robot.set_fingers(True)
