@@ -21,9 +21,11 @@ import numpy as np
 PLANE = int(mujoco.mjtGeom.mjGEOM_PLANE)
 SPHERE = int(mujoco.mjtGeom.mjGEOM_SPHERE)
 CAPSULE = int(mujoco.mjtGeom.mjGEOM_CAPSULE)
+ELLIPSOID = int(mujoco.mjtGeom.mjGEOM_ELLIPSOID)
 CYLINDER = int(mujoco.mjtGeom.mjGEOM_CYLINDER)
 BOX = int(mujoco.mjtGeom.mjGEOM_BOX)
-SUPPORTED = {PLANE: "plane", SPHERE: "sphere", CAPSULE: "capsule", CYLINDER: "cylinder", BOX: "box"}
+SUPPORTED = {PLANE: "plane", SPHERE: "sphere", CAPSULE: "capsule", ELLIPSOID: "ellipsoid", CYLINDER: "cylinder",
+             BOX: "box"}
 _EPS = 1e-15  # as mjMINVAL
 
 
@@ -61,6 +63,17 @@ def _hit(kind, s0, s1, s2, p, v, normal):
         if x >= 0:
             for k in range(3):
                 normal[k] = (p[k] + x * v[k]) / s0
+        return x
+    if kind == ELLIPSOID:  # (p + x v)' S (p + x v) = 1 with S = diag(1 / size^2)
+        i0, i1, i2 = 1.0 / (s0 * s0), 1.0 / (s1 * s1), 1.0 / (s2 * s2)
+        x = _nearest_root(i0 * v[0] * v[0] + i1 * v[1] * v[1] + i2 * v[2] * v[2],
+                          i0 * v[0] * p[0] + i1 * v[1] * p[1] + i2 * v[2] * p[2],
+                          i0 * p[0] * p[0] + i1 * p[1] * p[1] + i2 * p[2] * p[2] - 1.0)
+        if x >= 0:  # the normal is the gradient S (p + x v), normalised
+            normal[0], normal[1], normal[2] = i0 * (p[0] + x * v[0]), i1 * (p[1] + x * v[1]), i2 * (p[2] + x * v[2])
+            length = np.sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2])
+            for k in range(3):
+                normal[k] /= length
         return x
     if kind == BOX:
         half = (s0, s1, s2)

@@ -15,6 +15,7 @@ PRIMITIVES = """
     <body name="capsule" pos="-0.04 0.05 0.02"><freejoint/><geom type="capsule" size="0.008 0.015"/></body>
     <body name="cylinder" pos="0.02 -0.06 0.02"><freejoint/><geom type="cylinder" size="0.008 0.0125"/></body>
     <body name="box" pos="-0.05 -0.03 0.03"><freejoint/><geom type="box" size="0.02 0.005 0.01"/></body>
+    <body name="ellipsoid" pos="0.03 0.04 0.03"><freejoint/><geom type="ellipsoid" size="0.015 0.008 0.003"/></body>
   </worldbody>
 </mujoco>
 """
