@@ -12,6 +12,7 @@ from mjsim.ir import IRParameters, IRSensors
 from mjsim.khepera import Khepera
 
 SENSING_PERIOD = 0.02  # s: the Khepera updates all 8 proximity values every 20 ms
+_NO_SENSORS = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
 
 
 class Simulation:
@@ -54,12 +55,28 @@ class Simulation:
 
     def tick(self) -> None:
         """Advance one sensing period: physics, then IR, then (at their period) the controllers."""
-        mujoco.mj_step(self.model, self.data, nstep=self.steps_per_tick)
+        self._step_physics()
         self.ticks += 1
         self.sense()
         if self.controllers is not None and self.ticks % self.ticks_per_control == 0:
             for robot, controller in zip(self.robots, self.controllers):
                 controller.step(robot, self.time)
+
+    def _step_physics(self) -> None:
+        """The physics steps of one tick, MuJoCo's sensors computed on the last one only.
+
+        Nothing reads the sensors between ticks, and each gripper barrier (a rangefinder) would cast a
+        ray at every step; the dynamics do not depend on the sensors, so the trajectory is the same.
+        """
+        opt = self.model.opt
+        flags = opt.disableflags
+        if self.steps_per_tick > 1:
+            opt.disableflags = flags | _NO_SENSORS
+            try:
+                mujoco.mj_step(self.model, self.data, nstep=self.steps_per_tick - 1)
+            finally:
+                opt.disableflags = flags
+        mujoco.mj_step(self.model, self.data)
 
     def run(self, duration: float, every: Callable[["Simulation"], None] | None = None,
             every_period: float = 1.0) -> None:
