@@ -103,7 +103,8 @@ def test_a_held_seed_does_not_creep_out_of_the_fingers(rng):
 
 @pytest.mark.xfail(strict=True, reason="known defect: while the robot turns, a carried seed creeps out of the "
                    "pads, away from the turning centre, at a rate that grows with the square of the turn rate; "
-                   "friction, impratio and noslip do not stop it (see models/README.md)")
+                   "the pads' contact damping slows it (2.4 mm here), friction, impratio and noslip do not "
+                   "(see models/README.md)")
 def test_a_carried_seed_stays_put_in_the_fingers_while_the_robot_wobbles(rng):
     """Discrimination's wobble while carrying: 60 half-turns at 4 units, every other one then 0.5 s at 10."""
     world, sim = grip_a_seed(rng, 0.0, 0.0, 0.0, lift_time=1.5, centre_mm=5.0)
