@@ -6,45 +6,12 @@ import numpy as np
 import pytest
 
 from conftest import warnings_of
-from mjsim import WorldConfig, build_world, units
-from mjsim.simulation import Simulation
+from experiments.grip_creep import creep, grip_a_seed, main, seed_in_grip
 
 
 def seed_tilt(world):
     axis = world.data.xmat[world.seed_body_ids[0]].reshape(3, 3)[:, 2]
     return math.degrees(math.acos(min(1.0, axis[2])))
-
-
-def grip_a_seed(rng, x, y, heading, lift_time=1.0, centre_mm=0.0):
-    """A robot at (x, y) drives its open fingers onto a seed 75 mm ahead, closes them and lifts the arm.
-
-    The robot stops where the seed cuts the optical barrier, or ``centre_mm`` on from there (the controller
-    goes on 5 mm, which puts the seed between the middles of the pads).
-    """
-    world = build_world(WorldConfig(arena=1.2, robots=1, seeds=1), rng)
-    world.place_robot(0, x, y, heading)
-    world.place_seed(0, x + 0.075 * math.cos(heading), y + 0.075 * math.sin(heading))
-    sim = Simulation(world, rng)
-    robot = sim.robots[0]
-    robot.set_arm_position(255)
-    robot.set_fingers(False)
-    sim.run(1.0)
-    robot.set_speed(2, 2)
-    for _ in range(200):
-        sim.tick()
-        if robot.object_in_gripper():
-            break
-    assert robot.object_in_gripper()
-    cut = robot.encoders()
-    while sum(abs(a - b) for a, b in zip(robot.encoders(), cut)) / 2 / units.PULSES_PER_MM < centre_mm:
-        sim.tick()
-    robot.set_speed(0, 0)
-    robot.set_fingers(True)
-    sim.run(0.5)
-    assert robot.fingers_closed()
-    robot.set_arm_position(180)
-    sim.run(lift_time)
-    return world, sim
 
 
 @pytest.mark.parametrize("heading", [0.0, 1.2])
@@ -108,15 +75,7 @@ def test_a_held_seed_does_not_creep_out_of_the_fingers(rng):
 def test_a_carried_seed_stays_put_in_the_fingers_while_the_robot_wobbles(rng):
     """Discrimination's wobble while carrying: 60 half-turns at 4 units, every other one then 0.5 s at 10."""
     world, sim = grip_a_seed(rng, 0.0, 0.0, 0.0, lift_time=1.5, centre_mm=5.0)
-    model, data = world.model, world.data
-    fingers = [model.body("robot0/left_finger").id, model.body("robot0/right_finger").id]
-    seed = world.seed_geom_ids[0]
-
-    def in_grip():
-        middle = data.xpos[fingers].mean(axis=0)
-        return data.xmat[fingers[0]].reshape(3, 3).T @ (data.geom_xpos[seed] - middle)
-
-    start = in_grip()
+    start = seed_in_grip(world)
     robot = sim.robots[0]
     for i in range(60):
         robot.set_speed(*((4, -4) if i % 2 else (-4, 4)))
@@ -124,4 +83,21 @@ def test_a_carried_seed_stays_put_in_the_fingers_while_the_robot_wobbles(rng):
         if i % 2:
             robot.set_speed(10, 10)
             sim.run(0.5)
-    assert np.linalg.norm(in_grip() - start) < 0.002  # under 2 mm in 45 s
+    assert np.linalg.norm(seed_in_grip(world) - start) < 0.002  # under 2 mm in 45 s
+
+
+def test_the_creep_gauge_finds_the_turning_creep_and_its_damping():
+    still = np.linalg.norm(creep("still", seconds=3.0))
+    turning = creep("turning at 8", seconds=3.0)
+    assert still < 0.0002
+    assert np.linalg.norm(turning) > 5 * still
+    assert turning[0] > 0 and turning[2] < 0  # forward and down, away from the turning centre
+    less_damped = creep("turning at 8", seconds=3.0, pad_damping=200.0)
+    assert np.linalg.norm(less_damped) > 1.5 * np.linalg.norm(turning)
+
+
+def test_the_creep_gauge_refuses_bad_input(capsys):
+    assert main(["--seconds", "0"]) == 2
+    assert "positive" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="unknown motion"):
+        creep("flying")
