@@ -7,11 +7,7 @@ import pytest
 
 from conftest import warnings_of
 from experiments.grip_creep import creep, grip_a_seed, main, seed_in_grip
-
-
-def seed_tilt(world):
-    axis = world.data.xmat[world.seed_body_ids[0]].reshape(3, 3)[:, 2]
-    return math.degrees(math.acos(min(1.0, axis[2])))
+from mjsim.clusters import seed_tilts
 
 
 @pytest.mark.parametrize("heading", [0.0, 1.2])
@@ -52,7 +48,7 @@ def test_pick_up_carry_and_put_down_a_seed(rng, heading):
     robot.set_arm_position(180)
     sim.run(1.0)
     assert world.data.xpos[seed_body][2] == pytest.approx(0.0, abs=0.001)  # on the floor
-    assert seed_tilt(world) < 5  # upright
+    assert seed_tilts(world)[0] < 5  # upright
     assert np.linalg.norm(world.data.xpos[seed_body][:2] - put_down) < 0.01  # where it was put
     robot_xy = world.robot_poses()[0][:2]
     assert np.linalg.norm(robot_xy - np.array([x0, y0])) > 0.1
