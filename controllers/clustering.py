@@ -285,6 +285,7 @@ class ClusteringController:
         yield from self._close_in(robot)
         self.behaviour_name = "moving back"
         if not (yield from self._move_back(robot, p.pickup_back_mm)):
+            yield from self._turn_about(robot)  # blocked behind: give this seed up
             return
         self.behaviour_name = "picking up the seed"
         robot.set_fingers(False)
@@ -320,6 +321,7 @@ class ClusteringController:
         yield from self._close_in(robot)
         self.behaviour_name = "moving back"
         if not (yield from self._move_back(robot, p.drop_back_mm)):
+            yield from self._turn_about(robot)  # blocked behind: drop elsewhere
             return
         self.behaviour_name = "dropping the seed"
         robot.set_arm_position(p.drop_carry_position)

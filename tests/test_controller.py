@@ -62,3 +62,17 @@ def test_a_robot_alone_never_stays_stuck(rng):
         assert np.ptp(chunk, axis=0).max() > 0.02, f"stuck around t = {start * 0.02:.0f} s"
     assert np.ptp(positions, axis=0).min() > 0.3  # it explored the arena
     assert warnings_of(world.data) == {}
+
+
+def test_blocked_behind_it_gives_the_seed_up_instead_of_trying_again_and_again(rng):
+    # Its back 15 mm from a wall, a seed 10 mm ahead: it cannot move back to pick the seed up, so it turns
+    # away (the controller that went on searching found the same seed and tried again 9 times in 20 s).
+    world = build_world(WorldConfig(arena=0.8, robots=1, seeds=1), rng)
+    x = 0.4 - world.robot_radius - 0.015
+    world.place_robot(0, x, 0.0, np.pi)
+    world.place_seed(0, x - world.robot_radius - 0.010 - world.seed_radius, 0.0)
+    controller = ClusteringController(np.random.default_rng(3))
+    sim = Simulation(world, rng, [controller])
+    sim.run(20.0)
+    assert controller.decisions.count("seed") <= 2, controller.decisions
+    assert warnings_of(world.data) == {}
