@@ -4,7 +4,7 @@ Runs replications of an experiment like ``khepera run`` and counts, every sensin
 the behaviour it is in. It also follows each "seed" decision of the discriminating behaviour until the
 robot searches again, and notes whether it picked the seed up, dropped the one it carried, or gave up,
 and in which behaviour it gave up ("moving back": something was behind it). Prints the share of time
-in each behaviour and the outcome counts.
+in each behaviour, what the discriminations concluded, and the outcome counts.
 
     python -m experiments.time_budget [EXPERIMENT.toml] [--replications N] [--duration S]
 """
@@ -20,11 +20,13 @@ from experiments.runner import replication_simulation
 from mjsim.simulation import SENSING_PERIOD
 
 
-def time_budget(experiment: Experiment, index: int) -> tuple[collections.Counter, collections.Counter]:
-    """Robot-ticks per behaviour, and outcomes of the "seed" decisions, over one replication.
+def time_budget(experiment: Experiment, index: int
+                ) -> tuple[collections.Counter, collections.Counter, collections.Counter]:
+    """Robot-ticks per behaviour, discriminations by conclusion, and outcomes of the "seed" ones.
 
-    An outcome is "picked up", "dropped" or "gave up while <behaviour>"; a decision still being
-    played out at the end is not counted.
+    A conclusion is "seed", "obstacle", "nothing" (never centred on anything) or "timeout" (layer 0 took
+    over). An outcome is "picked up", "dropped" or "gave up while <behaviour>"; a seed decision still
+    being played out at the end is not counted.
     """
     sim = replication_simulation(experiment, index)
     time_in = collections.Counter()
@@ -52,7 +54,8 @@ def time_budget(experiment: Experiment, index: int) -> tuple[collections.Counter
                     carrying_at_decision[i] = controller.carrying
             if name != "searching":
                 doing[i] = name
-    return time_in, outcomes
+    decisions = collections.Counter(d for controller in sim.controllers for d in controller.decisions)
+    return time_in, decisions, outcomes
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -61,15 +64,16 @@ def main(argv: list[str] | None = None) -> int:
     except (ExperimentError, OSError) as error:
         print(f"khepera: {error}", file=sys.stderr)
         return 2
-    time_in, outcomes = collections.Counter(), collections.Counter()
+    time_in, decisions, outcomes = collections.Counter(), collections.Counter(), collections.Counter()
     for index in range(experiment.replications):
-        t, o = time_budget(experiment, index)
-        time_in.update(t)
-        outcomes.update(o)
+        for total, counts in zip((time_in, decisions, outcomes), time_budget(experiment, index)):
+            total.update(counts)
     total = sum(time_in.values())
     print(f"{'behaviour':24s} {'share of time':>13s}")
     for name, ticks in time_in.most_common():
         print(f"{name:24s} {ticks / total:13.1%}")
+    print(f"\n{sum(decisions.values())} discriminations: "
+          + ", ".join(f"{count} {what}" for what, count in decisions.most_common()))
     print(f"\n{sum(outcomes.values())} seeds found:")
     for outcome, count in outcomes.most_common():
         print(f"  {outcome:36s} {count:5d}")

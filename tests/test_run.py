@@ -92,13 +92,15 @@ def test_the_time_budget_counts_every_robot_tick_and_follows_the_seeds_found():
     from experiments.time_budget import time_budget
 
     experiment = Experiment(robots=2, seeds=8, arena=0.4, duration=60, seed=3)
-    time_in, outcomes = time_budget(experiment, 0)
+    time_in, decisions, outcomes = time_budget(experiment, 0)
     assert sum(time_in.values()) == 2 * 3000
     assert set(time_in) <= {"searching", "discriminating", "obstacle avoidance", "moving back",
                             "picking up the seed", "dropping the seed", "avoiding deadlock"}
     pickups = run_replication(experiment, 0).rows[-1][6]
     assert 1 <= outcomes["picked up"] <= pickups
     assert all(o in ("picked up", "dropped") or o.startswith("gave up while ") for o in outcomes)
+    assert set(decisions) <= {"seed", "obstacle", "nothing", "timeout"}
+    assert decisions["seed"] >= sum(outcomes.values())
 
 
 def test_the_time_budget_refuses_a_missing_file(capsys):
