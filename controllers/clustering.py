@@ -216,8 +216,9 @@ class ClusteringController:
                     wide += max(s[1], s[4]) >= p.lateral_threshold
                 yield
         self._drive(robot, 0, 0)
-        if centred == 0:
-            decision = "nothing"
+        if centred == 0:  # never faced it: a wall or a robot alongside is still there, avoid it
+            noticed = max(robot.proximity()[FRONT]) > p.notice_threshold
+            decision = "obstacle" if noticed else "nothing"
         elif wide >= p.wide_share * centred:
             decision = "obstacle"
         else:
@@ -249,8 +250,8 @@ class ClusteringController:
                 clear = 0
             # sensors on the left speed the left wheel up and the right one down: the robot turns right
             turn = float(weights_left @ s)
-            if abs(turn) < 1.0 and s.max() > 0:  # head-on: pick a side
-                turn = p.avoid_gain * 0.5
+            if abs(turn) < 1.0 and s.max() > 0:  # head-on or faint: turn firmly, away from the side seen
+                turn = math.copysign(p.avoid_gain * 0.5, turn)
             self._drive(robot, p.avoid_speed * (1 - s.max()) + turn, p.avoid_speed * (1 - s.max()) - turn)
             yield
 
