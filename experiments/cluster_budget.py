@@ -17,7 +17,7 @@ import sys
 import numpy as np
 
 from experiments.diagnostic_cli import parse_experiment
-from experiments.experiment import Experiment, ExperimentError
+from experiments.experiment import Experiment
 from experiments.runner import replication_simulation
 from mjsim.clusters import measure, seed_centres
 from mjsim.simulation import SENSING_PERIOD
@@ -47,10 +47,8 @@ def cluster_budget(experiment: Experiment, index: int) -> collections.Counter:
 
 
 def main(argv: list[str] | None = None) -> int:
-    try:
-        experiment = parse_experiment(__doc__.splitlines()[0], argv, 600.0)
-    except (ExperimentError, OSError) as error:
-        print(f"khepera: {error}", file=sys.stderr)
+    experiment = parse_experiment(__doc__.splitlines()[0], argv, 600.0)
+    if experiment is None:
         return 2
     total = collections.Counter()
     for index in range(experiment.replications):

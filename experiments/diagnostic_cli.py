@@ -3,16 +3,18 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
-from experiments.experiment import Experiment
+from experiments.experiment import Experiment, ExperimentError
 
 
-def parse_experiment(description: str, argv: list[str] | None, duration: float | None = None) -> Experiment:
+def parse_experiment(description: str, argv: list[str] | None, duration: float | None = None
+                     ) -> Experiment | None:
     """The experiment the arguments name; ``duration`` is the default for ``--duration`` (None: the file's).
 
-    Raises:
-      ExperimentError, OSError: for a missing or malformed experiment file or an impossible override.
+    For a missing or malformed experiment file or an impossible override, says why on stderr in one
+    sentence and returns None.
     """
     parser = argparse.ArgumentParser(description=description)
     parser.add_argument("experiment", nargs="?", type=Path, help="experiment file (TOML)")
@@ -20,5 +22,9 @@ def parse_experiment(description: str, argv: list[str] | None, duration: float |
     parser.add_argument("--duration", type=float, default=duration,
                         help="simulated seconds" + (f" (default {duration:g})" if duration else ""))
     args = parser.parse_args(argv)
-    experiment = Experiment.from_toml(args.experiment) if args.experiment else Experiment()
-    return experiment.with_overrides(duration=args.duration, replications=args.replications)
+    try:
+        experiment = Experiment.from_toml(args.experiment) if args.experiment else Experiment()
+        return experiment.with_overrides(duration=args.duration, replications=args.replications)
+    except (ExperimentError, OSError) as error:
+        print(f"khepera: {error}", file=sys.stderr)
+        return None

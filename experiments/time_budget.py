@@ -15,7 +15,7 @@ import collections
 import sys
 
 from experiments.diagnostic_cli import parse_experiment
-from experiments.experiment import Experiment, ExperimentError
+from experiments.experiment import Experiment
 from experiments.runner import replication_simulation
 from mjsim.simulation import SENSING_PERIOD
 
@@ -59,10 +59,8 @@ def time_budget(experiment: Experiment, index: int
 
 
 def main(argv: list[str] | None = None) -> int:
-    try:
-        experiment = parse_experiment(__doc__.splitlines()[0], argv, 600.0)
-    except (ExperimentError, OSError) as error:
-        print(f"khepera: {error}", file=sys.stderr)
+    experiment = parse_experiment(__doc__.splitlines()[0], argv, 600.0)
+    if experiment is None:
         return 2
     time_in, decisions, outcomes = collections.Counter(), collections.Counter(), collections.Counter()
     for index in range(experiment.replications):

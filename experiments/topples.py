@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from experiments.diagnostic_cli import parse_experiment
-from experiments.experiment import Experiment, ExperimentError
+from experiments.experiment import Experiment
 from experiments.runner import replication_simulation
 from mjsim.clusters import CARRIED_HEIGHT, seed_centres, seed_tilts
 from mjsim.simulation import SENSING_PERIOD
@@ -77,10 +77,8 @@ def topples(experiment: Experiment, index: int) -> list[Topple]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    try:
-        experiment = parse_experiment(__doc__.splitlines()[0], argv)
-    except (ExperimentError, OSError) as error:
-        print(f"khepera: {error}", file=sys.stderr)
+    experiment = parse_experiment(__doc__.splitlines()[0], argv)
+    if experiment is None:
         return 2
     causes = collections.Counter()
     for index in range(experiment.replications):
