@@ -179,7 +179,7 @@ class ClusteringController:
             robot.set_arm_position(p.arm_up)
             yield from self._wait(p.arm_time)
         while True:
-            if max(robot.proximity()[FRONT]) > p.notice_threshold:
+            if self._notices(robot):
                 self.behaviour_name = "discriminating"
                 yield from self._discriminate(robot)
                 return
@@ -217,8 +217,7 @@ class ClusteringController:
                 yield
         self._drive(robot, 0, 0)
         if centred == 0:  # never faced it: a wall or a robot alongside is still there, avoid it
-            noticed = max(robot.proximity()[FRONT]) > p.notice_threshold
-            decision = "obstacle" if noticed else "nothing"
+            decision = "obstacle" if self._notices(robot) else "nothing"
         elif wide >= p.wide_share * centred:
             decision = "obstacle"
         else:
@@ -362,6 +361,10 @@ class ClusteringController:
             if (abs(now[0] - start[0]) + abs(now[1] - start[1])) / 2 >= arc:
                 return
             yield
+
+    def _notices(self, robot: Khepera) -> bool:
+        """Something is in front: one of the 6 front sensors is above the notice threshold."""
+        return max(robot.proximity()[FRONT]) > self.p.notice_threshold
 
     def _creep(self, robot: Khepera, turn: float) -> None:
         """Forward at the approach speed, turning left for positive ``turn``."""
