@@ -144,16 +144,20 @@ class ClusteringController:
         return False
 
     def _deadlocked(self, robot: Khepera) -> bool:
-        """Wheels commanded but the encoders barely moving for ``stuck_time``."""
+        """Wheels commanded all through ``stuck_time`` but the encoders barely moving.
+
+        Only a whole window of commands counts: the encoders show a command a step or two late (the
+        robot acts on readings one sensing period old, and the motors take time to speed up), so the
+        first steps after a standstill always look stuck.
+        """
         encoders = robot.encoders()
         if self._last_encoders is not None and self.behaviour_name != "avoiding deadlock":
             moved = sum(abs(a - b) for a, b in zip(encoders, self._last_encoders))
             expected = sum(abs(c) for c in self._commanded) * self.p.control_period * 100.0
             self._moved.append(moved)
             self._expected.append(expected)
-            total_expected = sum(self._expected)
-            if (len(self._moved) == self._moved.maxlen and total_expected > 0
-                    and sum(self._moved) < self.p.stuck_fraction * total_expected):
+            if (len(self._moved) == self._moved.maxlen and min(self._expected) > 0
+                    and sum(self._moved) < self.p.stuck_fraction * sum(self._expected)):
                 self._last_encoders = encoders
                 return True
         self._last_encoders = encoders

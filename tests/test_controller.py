@@ -89,3 +89,49 @@ def test_a_wall_alongside_is_avoided_at_once(rng):
     assert controller.decisions[:1] == ["obstacle"], controller.decisions
     assert 0.4 - world.robot_poses()[0][1] - world.robot_radius > 0.1, "it stayed by the wall"
     assert warnings_of(world.data) == {}
+
+
+class _Wheels:
+    """A stand-in robot with nothing in sight whose encoders follow the speed commands ``lag`` steps late,
+    or never (``lag=None``: wheels blocked)."""
+
+    def __init__(self, lag):
+        self.lag, self.commands, self.counts = lag, [], [0, 0]
+
+    def step(self):
+        if self.lag is not None and len(self.commands) > self.lag:
+            left, right = self.commands[-1 - self.lag]
+            self.counts = [self.counts[0] + 2 * left, self.counts[1] + 2 * right]  # pulses per 20 ms
+
+    def proximity(self): return [0] * 8
+    def encoders(self): return tuple(self.counts)
+    def arm_position(self): return 180
+    def fingers_closed(self): return False
+    def object_in_gripper(self): return False
+    def set_speed(self, left, right): self.commands.append((left, right))
+    def set_arm_position(self, position): pass
+    def set_fingers(self, closed): pass
+
+
+def _behaviours(robot, seconds):
+    controller = ClusteringController(np.random.default_rng(0))
+    names = []
+    for _ in range(int(seconds / 0.02)):
+        controller.step(robot, 0.0)
+        robot.step()
+        names.append(controller.behaviour_name)
+    return names
+
+
+def test_blocked_wheels_call_layer_0_within_about_a_second():
+    names = _behaviours(_Wheels(lag=None), 3.0)
+    assert "avoiding deadlock" in names[:int(1.3 / 0.02)]
+
+
+def test_the_first_steps_after_a_standstill_are_not_a_deadlock():
+    controller = ClusteringController(np.random.default_rng(0))
+    robot = _Wheels(lag=2)  # the encoders show a command two control steps after it was given
+    for command in [(0, 0)] * 60 + [(-5, 5)] * 60:  # standing still (the arm lifting a seed), then turning
+        assert not controller._deadlocked(robot)
+        controller._drive(robot, *command)
+        robot.step()
