@@ -59,7 +59,7 @@ class DiscriminationBench:
 
     def trial(self, obj: str) -> Trial:
         w, rng = self.world, self.rng
-        w.reset()
+        self.sim.reset()
         self._park()
         bearing = math.radians(rng.uniform(-MAX_BEARING_DEG, MAX_BEARING_DEG))
         r = w.robot_radius
@@ -86,7 +86,6 @@ class DiscriminationBench:
                     w.place_seed(i, *(centre + o * across))
         controller = ClusteringController(rng, self.params)
         self.sim.controllers = [controller, _Idle()]
-        self.sim.ticks = 0
         self.sim.sense()
         decision = "nothing"
         for _ in range(int(TRIAL_TIME / 0.02)):

@@ -74,8 +74,10 @@ def run_experiment(experiment: Experiment, out: Path, jobs: int | None = None, v
     """Run every replication, writing records as they finish; returns the replications done."""
     out.mkdir(parents=True, exist_ok=True)
     progress = sys.stderr.isatty() if progress is None else progress
-    jobs = min(experiment.replications, jobs or os.cpu_count() or 1)
-    metadata_ = _metadata(experiment, jobs)
+    cores = os.cpu_count() or 1
+    jobs = min(experiment.replications, jobs or cores)
+    threaded = 2 * jobs <= cores  # each replication senses and decides on a second thread, where cores are free
+    metadata_ = _metadata(experiment, jobs, threaded)
     _write_json(out / "run.json", {**metadata_, "status": "running"})
     started = time.perf_counter()
     done: list[Replication] = []
@@ -85,10 +87,11 @@ def run_experiment(experiment: Experiment, out: Path, jobs: int | None = None, v
     try:
         if jobs == 1:
             for index in range(experiment.replications):
-                done.append(run_replication(experiment, index, progress=bar.update))
+                done.append(run_replication(experiment, index, progress=bar.update, threaded=threaded))
                 _write_records(out, experiment, done)
         else:
-            done = _run_parallel(experiment, jobs, bar, lambda reps: _write_records(out, experiment, reps))
+            done = _run_parallel(experiment, jobs, threaded, bar,
+                                 lambda reps: _write_records(out, experiment, reps))
     except KeyboardInterrupt:
         status = "interrupted"
     finally:
@@ -108,12 +111,12 @@ def run_experiment(experiment: Experiment, out: Path, jobs: int | None = None, v
     return done
 
 
-def _run_parallel(experiment: Experiment, jobs: int, bar, write) -> list[Replication]:
+def _run_parallel(experiment: Experiment, jobs: int, threaded: bool, bar, write) -> list[Replication]:
     context = multiprocessing.get_context("spawn")
     with context.Manager() as manager:
         ticks = manager.Queue()
         with context.Pool(jobs) as pool:
-            pending = [pool.apply_async(_replication_job, (experiment, i, ticks))
+            pending = [pool.apply_async(_replication_job, (experiment, i, ticks, threaded))
                        for i in range(experiment.replications)]
             done = []
             while pending:
@@ -129,11 +132,11 @@ def _run_parallel(experiment: Experiment, jobs: int, bar, write) -> list[Replica
     return done
 
 
-def _replication_job(experiment: Experiment, index: int, ticks) -> Replication:
-    return run_replication(experiment, index, progress=ticks.put)
+def _replication_job(experiment: Experiment, index: int, ticks, threaded: bool) -> Replication:
+    return run_replication(experiment, index, progress=ticks.put, threaded=threaded)
 
 
-def _metadata(experiment: Experiment, jobs: int) -> dict:
+def _metadata(experiment: Experiment, jobs: int, threaded: bool) -> dict:
     versions = {}
     for name in PACKAGES:
         try:
@@ -149,6 +152,7 @@ def _metadata(experiment: Experiment, jobs: int) -> dict:
         "versions": {"python": platform.python_version(), **versions},
         "machine": platform.platform(),
         "jobs": jobs,
+        "threads_per_replication": 2 if threaded else 1,
     }
 
 

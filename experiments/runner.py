@@ -50,19 +50,26 @@ def replication_world(experiment: Experiment, index: int):
     return build_world(config, rng), rng, robot_seqs
 
 
-def replication_simulation(experiment: Experiment, index: int) -> Simulation:
-    """Replication ``index`` ready to run: its world, with the clustering controller on every robot."""
+def replication_simulation(experiment: Experiment, index: int, threaded: bool = False) -> Simulation:
+    """Replication ``index`` ready to run: its world, with the clustering controller on every robot.
+
+    ``threaded``: its robots sense and decide on a second thread while the physics steps
+    (``mjsim.Simulation``): faster, with the same result.
+    """
     world, rng, robot_seqs = replication_world(experiment, index)
     params = experiment.controller_parameters()
     controllers = [ClusteringController(np.random.default_rng(s), params) for s in robot_seqs]
-    return Simulation(world, rng, controllers, control_period=params.control_period)
+    return Simulation(world, rng, controllers, control_period=params.control_period, threaded=threaded)
 
 
 def run_replication(experiment: Experiment, index: int, progress: Callable[[float], None] | None = None,
-                    keep_world: bool = False) -> Replication:
-    """Simulate one replication; ``progress(seconds)`` is called every simulated second."""
+                    keep_world: bool = False, threaded: bool = False) -> Replication:
+    """Simulate one replication; ``progress(seconds)`` is called every simulated second.
+
+    ``threaded``: see ``replication_simulation``.
+    """
     started = time.perf_counter()
-    sim = replication_simulation(experiment, index)
+    sim = replication_simulation(experiment, index, threaded)
     world, controllers = sim.world, sim.controllers
     result = Replication(index=index)
 

@@ -185,28 +185,31 @@ class IRSensors:
         self._sensor_weights = np.stack([lobe.weights for lobe in self.lobes] * n)  # (n * 8, nray)
         self._irradiance = np.zeros(n * N_SENSORS)
 
-    def cast(self) -> None:
-        """Cast every sensor's rays now.
+    def cast(self, frame=None) -> None:
+        """Cast every sensor's rays from the world's poses in ``frame``.
 
+        ``frame`` is anything with the arrays ``cam_xpos``, ``cam_xmat``, ``geom_xpos`` and ``geom_xmat`` of
+        the world's ``MjData`` (a frozen copy, say); by default the world's data as it is now.
         The rays' world directions land in ``hit_direction`` (n_robots * 8, rays, 3) and their nearest
         hits in ``hit_geom``, ``hit_distance`` (m) and ``hit_cosine`` (n_robots * 8, rays); sensor k of
         robot r is row 8 r + k.
         """
-        data = self.world.data
-        raycast.cast(self._sensor_cams, data.cam_xpos, data.cam_xmat, self._sensor_local_dirs,
-                     self._sensor_robot, *self._geom_args, data.geom_xpos, data.geom_xmat, MAX_RANGE,
+        frame = self.world.data if frame is None else frame
+        raycast.cast(self._sensor_cams, frame.cam_xpos, frame.cam_xmat, self._sensor_local_dirs,
+                     self._sensor_robot, *self._geom_args, frame.geom_xpos, frame.geom_xmat, MAX_RANGE,
                      self.hit_direction, self.hit_geom, self.hit_distance, self.hit_cosine)
 
-    def irradiance(self) -> np.ndarray:
-        """The irradiances (n_robots, 8) of every sensor, from rays cast now."""
-        self.cast()
+    def irradiance(self, frame=None) -> np.ndarray:
+        """The irradiances (n_robots, 8) of every sensor, from rays cast from ``frame`` (see ``cast``)."""
+        self.cast(frame)
         raycast.irradiance(self.hit_geom, self.hit_distance, self.hit_cosine, self._sensor_weights,
                            self._reflectance, self.response.offset_mm, self._irradiance)
         return self._irradiance.reshape(self._cams.shape).copy()
 
-    def read(self) -> np.ndarray:
-        """Counts (n_robots, 8) as the real sensors would report them now: integers 0..1023."""
-        signal = self.response.counts(self.irradiance(), self.gains)
+    def read(self, frame=None) -> np.ndarray:
+        """Counts (n_robots, 8) as the real sensors would report them in ``frame`` (see ``cast``):
+        integers 0..1023."""
+        signal = self.response.counts(self.irradiance(frame), self.gains)
         if not self.nominal:
             signal = signal + self.rng.normal(0.0, self.params.noise_sd, size=signal.shape)
         return np.clip(np.rint(signal), 0, MAX_COUNT).astype(int)

@@ -3,6 +3,10 @@
 Reads come from the robot's simulated sensors only: the IR counts computed by ``mjsim.ir`` at the sensing
 rate, the wheel, arm and finger joint sensors, and the optical barrier rangefinder of ``khepera.xml``.
 Commands go to the robot's actuators, converted from Khepera units in ``mjsim.units``.
+
+By default both go straight to the world's ``MjData``. ``mjsim.Simulation`` hands every robot instead a
+copy of the sensor values frozen at the last sensing instant and a buffer for its commands, which it
+applies at the start of the next tick: so the physics can move the world on while the controllers decide.
 """
 
 from __future__ import annotations
@@ -16,11 +20,21 @@ BARRIER_MARGIN = 0.0005  # m: the beam counts as cut when it stops this much sho
 
 
 class Khepera:
-    """One robot of a world; ``proximity`` returns what was last written by ``set_proximity``."""
+    """One robot of a world; ``proximity`` returns what was last written by ``set_proximity``.
 
-    def __init__(self, world, index: int):
+    Args:
+      world: the built world.
+      index: which of its robots.
+      sensordata: the array the robot's joint and barrier sensors are read from, laid out as
+        ``MjData.sensordata``; by default the world's own.
+      ctrl: the array its commands are written to, laid out as ``MjData.ctrl``; by default the world's own.
+    """
+
+    def __init__(self, world, index: int, sensordata: np.ndarray | None = None, ctrl: np.ndarray | None = None):
         self.world = world
         self.index = index
+        self._sensordata = world.data.sensordata if sensordata is None else sensordata
+        self._ctrl = world.data.ctrl if ctrl is None else ctrl
         model, prefix = world.model, world.robot_prefixes[index]
         self.prefix = prefix
         self.units = units.KheperaUnits(wheel_radius=float(model.geom(prefix + "left_wheel").size[0]))
@@ -57,20 +71,20 @@ class Khepera:
         return list(self._proximity)
 
     def encoders(self) -> tuple[int, int]:
-        data = self.world.data.sensordata
+        data = self._sensordata
         left, right = (self.units.wheel_angle_to_pulses(data[a]) for a in self._wheel_angles)
         return left, right
 
     def arm_position(self) -> int:
-        return units.arm_angle_to_position(float(self.world.data.sensordata[self._arm_angle]))
+        return units.arm_angle_to_position(float(self._sensordata[self._arm_angle]))
 
     def fingers_closed(self) -> bool:
-        openings = self.world.data.sensordata[self._finger_openings]
+        openings = self._sensordata[self._finger_openings]
         return bool(np.mean(openings) < self._finger_middle)
 
     def object_in_gripper(self) -> bool:
         """The beam from one pad reaches something nearer than the other pad."""
-        data = self.world.data.sensordata
+        data = self._sensordata
         far_pad = float(np.sum(data[self._finger_openings])) + self._barrier_start
         distance = float(data[self._barrier])
         return 0.0 <= distance < far_pad - BARRIER_MARGIN
@@ -79,7 +93,7 @@ class Khepera:
     def set_speed(self, left: int, right: int) -> None:
         left, right = (max(-MAX_SPEED, min(MAX_SPEED, int(round(v)))) for v in (left, right))
         self._speed = (left, right)
-        ctrl = self.world.data.ctrl
+        ctrl = self._ctrl
         ctrl[self._wheels[0]] = self.units.speed_to_wheel_rate(left)
         ctrl[self._wheels[1]] = self.units.speed_to_wheel_rate(right)
 
@@ -89,8 +103,8 @@ class Khepera:
 
     def set_arm_position(self, position: int) -> None:
         position = int(np.clip(round(position), units.ARM_MIN, units.ARM_DOWN))
-        self.world.data.ctrl[self._arm] = units.arm_position_to_angle(position)
+        self._ctrl[self._arm] = units.arm_position_to_angle(position)
 
     def set_fingers(self, closed: bool) -> None:
         target = self._finger_closed if closed else self._finger_open
-        self.world.data.ctrl[self._fingers] = target
+        self._ctrl[self._fingers] = target

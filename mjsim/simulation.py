@@ -1,8 +1,19 @@
-"""Stepping a world: physics at its timestep, IR sensing at 20 ms, each robot's controller at its period."""
+"""Stepping a world: physics at its timestep, sensing at 20 ms, each robot's controller at its period.
+
+A robot senses the world at the start of every tick (every 20 ms, the rate at which the real Khepera
+refreshes its 8 proximity values): its IR counts, wheel encoders, arm, fingers and optical barrier are
+frozen there. Its controller decides from them while the physics moves the world on through the tick
+under the commands decided at the tick before; the new commands take effect at the start of the next
+tick. So a robot acts on what it sensed one sensing period (20 ms) earlier, as the real robot acts on the
+last completed sensing cycle. The physics and the sensing with the controllers can therefore run on two
+threads (``threaded``); the result is the same, bit for bit, on one.
+"""
 
 from __future__ import annotations
 
 import math
+import weakref
+from concurrent.futures import ThreadPoolExecutor
 from typing import Callable, Sequence
 
 import mujoco
@@ -15,25 +26,49 @@ SENSING_PERIOD = 0.02  # s: the Khepera updates all 8 proximity values every 20 
 _NO_SENSORS = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
 
 
+class SensedState:
+    """What the robots' sensors read from the world, copied at one instant: poses for the IR rays, the
+    joint and barrier sensors, and the time."""
+
+    def __init__(self, data: mujoco.MjData):
+        self.cam_xpos = data.cam_xpos.copy()
+        self.cam_xmat = data.cam_xmat.copy()
+        self.geom_xpos = data.geom_xpos.copy()
+        self.geom_xmat = data.geom_xmat.copy()
+        self.sensordata = data.sensordata.copy()
+        self.time = float(data.time)
+
+    def take(self, data: mujoco.MjData) -> None:
+        """Copy the world's state now."""
+        for name in ("cam_xpos", "cam_xmat", "geom_xpos", "geom_xmat", "sensordata"):
+            np.copyto(getattr(self, name), getattr(data, name))
+        self.time = float(data.time)
+
+
 class Simulation:
     """A world with its robots' interfaces, IR sensors and (optionally) controllers.
 
     Args:
       world: a built ``mjsim.World``.
       rng: the run's generator (IR gains and noise).
-      controllers: one object with ``step(robot, time)`` per robot, or None to drive robots by hand.
+      controllers: one object with ``step(robot, time)`` per robot, or None to drive robots by hand
+        (commands given between ticks take effect at the start of the next one).
       control_period: seconds between controller calls, a whole multiple of the sensing period.
       ir_params: the IR model's parameters.
       nominal_ir: gain 1, no noise (calibration).
+      threaded: let the robots sense and decide on a second thread while the physics steps. It changes
+        the speed only; leave it off when other processes already keep every core busy.
     """
 
     def __init__(self, world, rng: np.random.Generator, controllers: Sequence | None = None,
                  control_period: float = SENSING_PERIOD, ir_params: IRParameters = IRParameters(),
-                 nominal_ir: bool = False):
+                 nominal_ir: bool = False, threaded: bool = False):
         self.world = world
         self.model, self.data = world.model, world.data
         self.rng = rng
-        self.robots = [Khepera(world, i) for i in range(world.n_robots)]
+        self.sensed = SensedState(self.data)
+        self._commands = self.data.ctrl.copy()
+        self.robots = [Khepera(world, i, self.sensed.sensordata, self._commands) for i in range(world.n_robots)]
         self.ir = IRSensors(world, rng, ir_params, nominal=nominal_ir)
         if controllers is not None and len(controllers) != world.n_robots:
             raise ValueError(f"{len(controllers)} controllers for {world.n_robots} robots")
@@ -41,6 +76,10 @@ class Simulation:
         self.steps_per_tick = _whole_ratio(SENSING_PERIOD, self.model.opt.timestep, "sensing period", "timestep")
         self.ticks_per_control = _whole_ratio(control_period, SENSING_PERIOD, "control period", "sensing period")
         self.ticks = 0
+        self._deciding = None
+        if threaded:
+            self._deciding = ThreadPoolExecutor(1, thread_name_prefix="sensing")
+            weakref.finalize(self, self._deciding.shutdown)
         self.sense()
 
     @property
@@ -48,19 +87,48 @@ class Simulation:
         return self.ticks * SENSING_PERIOD
 
     def sense(self) -> None:
-        """Cast the IR rays now and hand every robot its counts."""
-        counts = self.ir.read()
-        for robot, c in zip(self.robots, counts):
-            robot.set_proximity(c)
+        """Let every robot sense the world as it is now: freeze its sensors' values, cast the IR rays."""
+        self.sensed.take(self.data)
+        self._hand_out_ir()
+
+    def reset(self) -> None:
+        """The world back as built (``World.reset``), the robots' pending commands with it, time 0."""
+        self.world.reset()
+        np.copyto(self._commands, self.data.ctrl)
+        self.ticks = 0
+        self.sense()
 
     def tick(self) -> None:
-        """Advance one sensing period: physics, then IR, then (at their period) the controllers."""
-        self._step_physics()
+        """Advance one sensing period.
+
+        The commands given so far take effect and the physics steps through the period; meanwhile every
+        robot senses the world as it was at the start of the period and, at their period, the
+        controllers decide the commands of the next tick.
+        """
+        np.copyto(self.data.ctrl, self._commands)
+        self.sensed.take(self.data)
+        if self._deciding is None:
+            self._step_physics()
+            self._sense_and_decide()
+        else:
+            deciding = self._deciding.submit(self._sense_and_decide)
+            try:
+                self._step_physics()
+            finally:
+                deciding.result()
         self.ticks += 1
-        self.sense()
+
+    def _sense_and_decide(self) -> None:
+        """The robots' IR counts from the frozen state, then (at their period) the controllers' step."""
+        self._hand_out_ir()
         if self.controllers is not None and self.ticks % self.ticks_per_control == 0:
             for robot, controller in zip(self.robots, self.controllers):
                 controller.step(robot, self.time)
+
+    def _hand_out_ir(self) -> None:
+        counts = self.ir.read(self.sensed)
+        for robot, c in zip(self.robots, counts):
+            robot.set_proximity(c)
 
     def _step_physics(self) -> None:
         """The physics steps of one tick, MuJoCo's sensors computed on the last one only.

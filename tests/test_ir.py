@@ -107,7 +107,7 @@ def test_sensing_happens_at_the_20_ms_rate(rng):
     sim = Simulation(world, rng)
     calls = []
     original = sim.ir.read
-    sim.ir.read = lambda: calls.append(world.data.time) or original()
+    sim.ir.read = lambda frame: calls.append(frame.time) or original(frame)
     sim.run(0.2)
     assert np.diff(calls) == pytest.approx(0.02)
     assert sim.steps_per_tick * world.model.opt.timestep == pytest.approx(0.02)

@@ -1,11 +1,13 @@
-"""Stepping: a tick is the same physics as plain MuJoCo steps, whatever it skips."""
+"""Stepping: a tick is the same physics as plain MuJoCo steps, whatever it skips; robots sense one tick late."""
 
 import copy
 
 import mujoco
 import numpy as np
 
+from controllers.clustering import ClusteringController
 from mjsim import WorldConfig, build_world
+from mjsim.khepera import Khepera
 from mjsim.simulation import Simulation
 
 
@@ -25,3 +27,32 @@ def test_a_tick_ends_where_plain_steps_end_with_the_same_sensor_readings(rng):
         assert np.array_equal(world.data.qvel, data.qvel)
         assert np.array_equal(world.data.sensordata, data.sensordata)
     assert world.model.opt.disableflags == model.opt.disableflags  # left as it was
+
+
+def test_a_robot_acts_on_what_it_sensed_one_sensing_period_before(rng):
+    world = build_world(WorldConfig(arena=0.8, robots=1, seeds=0, seed=3), rng)
+    sim = Simulation(world, rng)
+    robot = sim.robots[0]
+    live = Khepera(world, 0)  # reads the world's data as it is now
+    at_rest = robot.encoders()
+    robot.set_speed(10, 10)
+    sim.tick()
+    assert live.encoders() != at_rest, "the command took effect in the tick after it was given"
+    assert robot.encoders() == at_rest, "the robot senses the world as it was at the start of the tick"
+    after_first = live.encoders()
+    sim.tick()
+    assert robot.encoders() == after_first
+
+
+def test_the_second_thread_changes_nothing_but_the_speed():
+    def run(threaded):
+        rng = np.random.default_rng(8)
+        world = build_world(WorldConfig(arena=0.6, robots=2, seeds=6, seed=8), rng)
+        controllers = [ClusteringController(np.random.default_rng(i)) for i in range(2)]
+        sim = Simulation(world, rng, controllers, threaded=threaded)
+        sim.run(8.0)
+        return world.data.qpos.copy(), [r.proximity() for r in sim.robots], [c.behaviour_name for c in controllers]
+
+    plain, threaded = run(False), run(True)
+    assert np.array_equal(plain[0], threaded[0])
+    assert plain[1:] == threaded[1:]

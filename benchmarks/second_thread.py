@@ -1,0 +1,47 @@
+"""The default run with and without the second thread, timed side by side (the machine is shared and noisy).
+
+Two copies of replication 0 of the reference setting, one sensing and deciding on a second thread while
+its physics steps (``Simulation(threaded=True)``), one doing everything on one thread, are stepped in
+turns of 5 simulated seconds, so that both see the same load on the machine; their trajectories are the
+same, bit for bit, and the script checks it. Prints each one's wall time per simulated second, the
+ratio, and what that makes for the 1200 s of the default run.
+
+    python benchmarks/second_thread.py [--seconds 120]
+"""
+
+import argparse
+import time
+
+import numpy as np
+
+from experiments.experiment import Experiment
+from experiments.runner import replication_simulation
+
+TURN = 5.0  # simulated seconds each copy runs in its turn
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=120.0, help="simulated seconds for each copy")
+    args = parser.parse_args()
+    experiment = Experiment()
+    sims = {threaded: replication_simulation(experiment, 0, threaded=threaded) for threaded in (False, True)}
+    wall = {threaded: 0.0 for threaded in sims}
+    for _ in range(max(1, int(round(args.seconds / TURN)))):
+        for threaded, sim in sims.items():
+            start = time.perf_counter()
+            sim.run(TURN)
+            wall[threaded] += time.perf_counter() - start
+    same = np.array_equal(sims[False].data.qpos, sims[True].data.qpos)
+    simulated = sims[True].time
+    for threaded, label in ((False, "one thread "), (True, "two threads")):
+        per_s = wall[threaded] / simulated
+        print(f"{label}: {per_s * 1000:6.1f} ms of wall time per simulated s, "
+              f"{per_s * experiment.duration:5.1f} s for the default {experiment.duration:g} s")
+    print(f"speed-up {wall[False] / wall[True]:.2f}; same trajectory: {same}")
+    if not same:
+        raise SystemExit("the two copies diverged")
+
+
+if __name__ == "__main__":
+    main()
