@@ -73,7 +73,10 @@ def run_replication(experiment: Experiment, index: int, progress: Callable[[floa
     world, controllers = sim.world, sim.controllers
     result = Replication(index=index)
 
-    carried = seed_centres(world)[:, 2] > CARRIED_HEIGHT
+    def seeds_carried():
+        return seed_centres(world)[:, 2] > CARRIED_HEIGHT
+
+    carried = seeds_carried()
     counts = {"pickups": 0, "drops": 0}
     behaviours: dict[str, int] = {}
 
@@ -93,9 +96,10 @@ def run_replication(experiment: Experiment, index: int, progress: Callable[[floa
     per_pose = max(1, int(round(experiment.pose_period / SENSING_PERIOD)))
     for tick in range(1, ticks + 1):
         sim.tick()
-        now = seed_centres(world)[:, 2] > CARRIED_HEIGHT
-        counts["pickups"] += int(np.sum(now & ~carried))
-        counts["drops"] += int(np.sum(~now & carried))
+        now = seeds_carried()
+        if not np.array_equal(now, carried):
+            counts["pickups"] += int(np.count_nonzero(now & ~carried))
+            counts["drops"] += int(np.count_nonzero(~now & carried))
         carried = now
         for c in controllers:
             behaviours[c.behaviour_name] = behaviours.get(c.behaviour_name, 0) + 1
