@@ -38,7 +38,8 @@ class ClusteringParameters:
     search_speed: int = 10  # about 80 mm/s, the paper's mean speed
     notice_threshold: int = 50  # any front sensor above it: something is there
     # Discriminating: approach slowly, steering towards the object, until both central sensors are
-    # above ``central_threshold``; then wobble left, right and back, sampling every step. A sample
+    # above ``central_threshold`` (an object that close to a side sensor is faced on the spot, at the
+    # wobble speed); then wobble left, right and back, sampling every step. A sample
     # with both centrals above it and a lateral (1 or 4) above ``lateral_threshold`` is "wide";
     # at least ``wide_share`` of wide samples make an obstacle, fewer a seed.
     approach_speed: int = 3
@@ -144,15 +145,16 @@ class ClusteringController:
         return False
 
     def _deadlocked(self, robot: Khepera) -> bool:
-        """Wheels commanded all through ``stuck_time`` but the encoders barely moving.
+        """Wheels commanded all through ``stuck_time`` but the encoders barely moving the way commanded.
 
         Only a whole window of commands counts: the encoders show a command a step or two late (the
         robot acts on readings one sensing period old, and the motors take time to speed up), so the
-        first steps after a standstill always look stuck.
+        first steps after a standstill always look stuck. Only motion the way each wheel is commanded
+        counts: a stalled wheel that jitters to and fro has not moved.
         """
         encoders = robot.encoders()
         if self._last_encoders is not None and self.behaviour_name != "avoiding deadlock":
-            moved = sum(abs(a - b) for a, b in zip(encoders, self._last_encoders))
+            moved = sum((a - b) * _sign(c) for a, b, c in zip(encoders, self._last_encoders, self._commanded))
             expected = sum(abs(c) for c in self._commanded) * self.p.control_period * 100.0
             self._moved.append(moved)
             self._expected.append(expected)
@@ -207,9 +209,14 @@ class ClusteringController:
                 return  # lost it: search again
             if self._travelled_mm(robot, start) > p.approach_limit_mm:
                 break
-            balance = ((s[0] + s[1] + s[2]) - (s[3] + s[4] + s[5])) / 1023.0
-            turn = max(-1.0, min(1.0, balance)) * p.approach_steer
-            self._creep(robot, turn)
+            strongest = int(np.argmax(s[FRONT]))
+            if s[strongest] >= p.central_threshold and strongest not in CENTRAL:
+                # close beside it: creeping on would wedge the robot against it; face it on the spot
+                side = 1 if strongest < CENTRAL[0] else -1  # sensors 0 and 1 are on the left
+                self._drive(robot, -side * p.wobble_speed, side * p.wobble_speed)
+            else:
+                balance = ((s[0] + s[1] + s[2]) - (s[3] + s[4] + s[5])) / 1023.0
+                self._creep(robot, max(-1.0, min(1.0, balance)) * p.approach_steer)
             yield
         centred = wide = 0
         for direction, share in ((1, 1.0), (-1, 2.0), (1, 1.0)):  # wobble: left, right, back to centre
@@ -381,3 +388,7 @@ class ClusteringController:
     def _wait(self, seconds: float):
         for _ in range(self.p.steps(seconds)):
             yield
+
+
+def _sign(x: float) -> int:
+    return (x > 0) - (x < 0)

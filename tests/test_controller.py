@@ -4,6 +4,7 @@ import ast
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from conftest import warnings_of
 from controllers.clustering import ClusteringController, ClusteringParameters
@@ -91,15 +92,33 @@ def test_a_wall_alongside_is_avoided_at_once(rng):
     assert warnings_of(world.data) == {}
 
 
+@pytest.mark.parametrize("bearing_deg", [55, 70])
+def test_a_seed_close_beside_it_is_faced_and_told_from_an_obstacle(rng, bearing_deg):
+    # 6 mm from the body, seen by a side sensor: creeping towards it wedged the robot against it, and
+    # a wobble off to one side called it an obstacle.
+    world = build_world(WorldConfig(arena=0.8, robots=1, seeds=1, seed=2), rng)
+    world.place_robot(0, 0.0, 0.0, 0.0)
+    distance = world.robot_radius + 0.006 + world.seed_radius
+    bearing = np.radians(bearing_deg)
+    world.place_seed(0, distance * np.cos(bearing), distance * np.sin(bearing))
+    controller = ClusteringController(np.random.default_rng(0))
+    sim = Simulation(world, rng, [controller])
+    sim.run(6.0)
+    assert controller.decisions[:1] == ["seed"], controller.decisions
+
+
 class _Wheels:
     """A stand-in robot with nothing in sight whose encoders follow the speed commands ``lag`` steps late,
-    or never (``lag=None``: wheels blocked)."""
+    or never (``lag=None``: wheels blocked, jittering ``jitter`` pulses to and fro)."""
 
-    def __init__(self, lag):
-        self.lag, self.commands, self.counts = lag, [], [0, 0]
+    def __init__(self, lag, jitter=0):
+        self.lag, self.jitter, self.commands, self.counts = lag, jitter, [], [0, 0]
 
     def step(self):
-        if self.lag is not None and len(self.commands) > self.lag:
+        if self.lag is None:
+            self.jitter = -self.jitter
+            self.counts = [c + self.jitter for c in self.counts]
+        elif len(self.commands) > self.lag:
             left, right = self.commands[-1 - self.lag]
             self.counts = [self.counts[0] + 2 * left, self.counts[1] + 2 * right]  # pulses per 20 ms
 
@@ -124,8 +143,9 @@ def _behaviours(robot, seconds):
 
 
 def test_blocked_wheels_call_layer_0_within_about_a_second():
-    names = _behaviours(_Wheels(lag=None), 3.0)
-    assert "avoiding deadlock" in names[:int(1.3 / 0.02)]
+    for jitter in (0, 10):  # 10 pulses to and fro each step: half the travel commanded at 10 units
+        names = _behaviours(_Wheels(lag=None, jitter=jitter), 3.0)
+        assert "avoiding deadlock" in names[:int(1.3 / 0.02)], jitter
 
 
 def test_the_first_steps_after_a_standstill_are_not_a_deadlock():
