@@ -18,14 +18,14 @@ import numpy as np
 
 from experiments.diagnostic_cli import parse_experiment
 from experiments.experiment import Experiment
-from experiments.runner import replication_simulation
+from experiments.runner import cores_to_spare, replication_simulation
 from mjsim.clusters import measure, seed_centres
 from mjsim.simulation import SENSING_PERIOD
 
 
 def cluster_budget(experiment: Experiment, index: int) -> collections.Counter:
     """Counts of (behaviour, change in the number of clusters) over one replication."""
-    sim = replication_simulation(experiment, index)
+    sim = replication_simulation(experiment, index, threaded=cores_to_spare())
     world, controllers = sim.world, sim.controllers
     centres = seed_centres(world)
     clusters = measure(centres, experiment.cluster_distance).n_clusters

@@ -18,7 +18,8 @@ from tqdm import tqdm
 
 from experiments.errors import UserError
 from experiments.experiment import Experiment, ExperimentError
-from experiments.runner import COLUMNS, Replication, replication_seeds, replication_world, run_replication
+from experiments.runner import (COLUMNS, Replication, cores_to_spare, replication_seeds, replication_world,
+                                run_replication)
 
 PACKAGES = ("mujoco", "numpy", "trimesh", "opencv-python-headless", "imageio", "matplotlib", "tqdm")
 
@@ -74,9 +75,8 @@ def run_experiment(experiment: Experiment, out: Path, jobs: int | None = None, v
     """Run every replication, writing records as they finish; returns the replications done."""
     out.mkdir(parents=True, exist_ok=True)
     progress = sys.stderr.isatty() if progress is None else progress
-    cores = os.cpu_count() or 1
-    jobs = min(experiment.replications, jobs or cores)
-    threaded = 2 * jobs <= cores  # each replication senses and decides on a second thread, where cores are free
+    jobs = min(experiment.replications, jobs or os.cpu_count() or 1)
+    threaded = cores_to_spare(jobs)
     metadata_ = _metadata(experiment, jobs, threaded)
     _write_json(out / "run.json", {**metadata_, "status": "running"})
     started = time.perf_counter()

@@ -7,6 +7,7 @@ the same records, bit for bit, on the same machine.
 
 from __future__ import annotations
 
+import os
 import time
 from dataclasses import dataclass, field
 from typing import Callable
@@ -35,6 +36,11 @@ class Replication:
     behaviours: dict = field(default_factory=dict)  # control steps spent in each behaviour
     decisions: dict = field(default_factory=dict)
     world: object = None  # kept only when asked, for tests and rendering
+
+
+def cores_to_spare(jobs: int = 1) -> bool:
+    """Whether ``jobs`` replications running at once can each have a second core (see ``threaded``)."""
+    return 2 * jobs <= (os.cpu_count() or 1)
 
 
 def replication_seeds(experiment: Experiment) -> list[np.random.SeedSequence]:

@@ -19,7 +19,7 @@ import numpy as np
 
 from experiments.diagnostic_cli import parse_experiment
 from experiments.experiment import Experiment
-from experiments.runner import replication_simulation
+from experiments.runner import cores_to_spare, replication_simulation
 from mjsim.clusters import CARRIED_HEIGHT, seed_centres, seed_tilts
 from mjsim.simulation import SENSING_PERIOD
 
@@ -67,7 +67,7 @@ class ToppleWatch:
 
 def topples(experiment: Experiment, index: int) -> list[Topple]:
     """Every topple in replication ``index``."""
-    sim = replication_simulation(experiment, index)
+    sim = replication_simulation(experiment, index, threaded=cores_to_spare())
     watch = ToppleWatch(sim.world, index)
     found = []
     for _ in range(int(round(experiment.duration / SENSING_PERIOD))):
