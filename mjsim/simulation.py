@@ -30,17 +30,16 @@ class SensedState:
     """What the robots' sensors read from the world, copied at one instant: poses for the IR rays, the
     joint and barrier sensors, and the time."""
 
+    ARRAYS = ("cam_xpos", "cam_xmat", "geom_xpos", "geom_xmat", "sensordata")  # named as in MjData
+
     def __init__(self, data: mujoco.MjData):
-        self.cam_xpos = data.cam_xpos.copy()
-        self.cam_xmat = data.cam_xmat.copy()
-        self.geom_xpos = data.geom_xpos.copy()
-        self.geom_xmat = data.geom_xmat.copy()
-        self.sensordata = data.sensordata.copy()
+        for name in self.ARRAYS:
+            setattr(self, name, getattr(data, name).copy())
         self.time = float(data.time)
 
     def take(self, data: mujoco.MjData) -> None:
         """Copy the world's state now."""
-        for name in ("cam_xpos", "cam_xmat", "geom_xpos", "geom_xmat", "sensordata"):
+        for name in self.ARRAYS:
             np.copyto(getattr(self, name), getattr(data, name))
         self.time = float(data.time)
 
