@@ -35,6 +35,7 @@ class Trial:
     distance_mm: float
     bearing_deg: float
     decision: str
+    seeds: int = 0  # seeds in the object met: 1 for a seed, 2 to 4 for an array, 0 otherwise
 
     @property
     def correct(self) -> bool:
@@ -63,6 +64,7 @@ class DiscriminationBench:
         self._park()
         bearing = math.radians(rng.uniform(-MAX_BEARING_DEG, MAX_BEARING_DEG))
         r = w.robot_radius
+        n = 0
         if obj == "wall":
             distance = rng.uniform(5, 40)
             # the robot faces the east wall at ``bearing`` off square
@@ -93,7 +95,7 @@ class DiscriminationBench:
             if controller.decisions:
                 decision = controller.decisions[0]
                 break
-        return Trial(obj, float(distance), math.degrees(bearing), decision)
+        return Trial(obj, float(distance), math.degrees(bearing), decision, n)
 
 
 class _Idle:
@@ -116,6 +118,13 @@ def confusion(trials: list[Trial]) -> dict[str, dict[str, int]]:
     return table
 
 
+def arrays_called_seed(trials: list[Trial]) -> dict[int, tuple[int, int]]:
+    """For each size of seed array met: (trials called a seed, trials)."""
+    sizes = sorted({t.seeds for t in trials if t.obj == "seed array"})
+    return {n: (sum(t.decision == "seed" for t in trials if t.obj == "seed array" and t.seeds == n),
+                sum(t.obj == "seed array" and t.seeds == n for t in trials)) for n in sizes}
+
+
 def correct_rate(trials: list[Trial]) -> float:
     return sum(t.correct for t in trials) / len(trials) if trials else float("nan")
 
@@ -124,9 +133,10 @@ def write(out: Path, trials: list[Trial]) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     with open(out / "discrimination_trials.csv", "w", newline="") as f:
         writer = csv.writer(f)
-        writer.writerow(["object", "distance_mm", "bearing_deg", "decision", "correct"])
+        writer.writerow(["object", "seeds", "distance_mm", "bearing_deg", "decision", "correct"])
         for t in trials:
-            writer.writerow([t.obj, f"{t.distance_mm:.1f}", f"{t.bearing_deg:.1f}", t.decision, int(t.correct)])
+            writer.writerow([t.obj, t.seeds, f"{t.distance_mm:.1f}", f"{t.bearing_deg:.1f}", t.decision,
+                             int(t.correct)])
     table = confusion(trials)
     rate = correct_rate(trials)
     with open(out / "discrimination_confusion.csv", "w", newline="") as f:
@@ -139,7 +149,8 @@ def write(out: Path, trials: list[Trial]) -> dict:
             writer.writerow([obj, *(row[d] for d in DECISIONS), total, f"{right / total:.3f}" if total else ""])
         writer.writerow(["all", *(sum(table[o][d] for o in OBJECTS) for d in DECISIONS), len(trials), f"{rate:.3f}"])
     _plot(out / "discrimination.png", table, rate, len(trials))
-    return {"trials": len(trials), "correct_rate": rate, "confusion": table}
+    return {"trials": len(trials), "correct_rate": rate, "confusion": table,
+            "arrays_called_seed": arrays_called_seed(trials)}
 
 
 def _plot(path: Path, table, rate: float, n: int) -> None:

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from experiments.discrimination import OBJECTS, Trial, confusion, correct_rate, run_trials
+from experiments.discrimination import OBJECTS, Trial, arrays_called_seed, confusion, correct_rate, run_trials
 
 
 def test_counting():
@@ -12,6 +12,12 @@ def test_counting():
     assert correct_rate(trials) == 0.5
     table = confusion(trials)
     assert table["wall"]["seed"] == 1 and table["seed array"]["nothing"] == 1
+
+
+def test_arrays_called_a_seed_are_counted_by_size():
+    trials = [Trial("seed array", 10, 0, "seed", 2), Trial("seed array", 10, 0, "obstacle", 2),
+              Trial("seed array", 10, 0, "seed", 4), Trial("seed", 10, 0, "seed", 1)]
+    assert arrays_called_seed(trials) == {2: (1, 2), 4: (1, 1)}
 
 
 @pytest.mark.slow
