@@ -46,8 +46,11 @@ class ClusteringParameters:
     approach_steer: float = 2.0
     approach_limit_mm: float = 40.0
     central_threshold: int = 900
-    lateral_threshold: int = 100  # the lower, the fewer arrays of seeds met side-on pass for a seed
-    wide_share: float = 0.15
+    # The lower these two, the fewer arrays of seeds pass for a seed. While both centrals read a lone
+    # seed above the central threshold, the laterals read only IR noise (at most 18 counts over 80 lone
+    # seeds met on the discrimination bench).
+    lateral_threshold: int = 60
+    wide_share: float = 0.08
     wobble_speed: int = 4
     wobble_angle_deg: float = 30.0
     discrimination_timeout: float = 6.0  # layer 0 takes over if no decision by then
