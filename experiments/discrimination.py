@@ -120,9 +120,9 @@ def confusion(trials: list[Trial]) -> dict[str, dict[str, int]]:
 
 def arrays_called_seed(trials: list[Trial]) -> dict[int, tuple[int, int]]:
     """For each size of seed array met: (trials called a seed, trials)."""
-    sizes = sorted({t.seeds for t in trials if t.obj == "seed array"})
-    return {n: (sum(t.decision == "seed" for t in trials if t.obj == "seed array" and t.seeds == n),
-                sum(t.obj == "seed array" and t.seeds == n for t in trials)) for n in sizes}
+    arrays = [t for t in trials if t.obj == "seed array"]
+    return {n: (sum(t.decision == "seed" for t in arrays if t.seeds == n), sum(t.seeds == n for t in arrays))
+            for n in sorted({t.seeds for t in arrays})}
 
 
 def correct_rate(trials: list[Trial]) -> float:
