@@ -23,7 +23,7 @@ import numpy as np
 from experiments.diagnostic_cli import parse_experiment, total_over_replications
 from experiments.experiment import Experiment
 from experiments.runner import cores_to_spare, replication_simulation
-from mjsim.clusters import CARRIED_HEIGHT, measure, seed_centres
+from mjsim.clusters import held_up, measure, seed_centres
 from mjsim.simulation import SENSING_PERIOD
 
 REACH = 0.04  # m from the robot's front to the nearest seed's centre: that seed is the one found
@@ -43,7 +43,7 @@ class _Encounter:
 
 def _held_by(robot_xy: np.ndarray, centres: np.ndarray) -> int | None:
     """The carried seed nearest the robot, within 10 cm."""
-    carried = np.flatnonzero(centres[:, 2] > CARRIED_HEIGHT)
+    carried = np.flatnonzero(held_up(centres))
     if not len(carried):
         return None
     distance = np.linalg.norm(centres[carried, :2] - robot_xy, axis=1)

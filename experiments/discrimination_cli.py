@@ -32,7 +32,8 @@ def handle(args) -> None:
         total = sum(row.values())
         right = row[discrimination.TRUTH[obj]] / total if total else float("nan")
         print(f"  {obj:<14s}" + "".join(f"{row[d]:>10d}" for d in discrimination.DECISIONS) + f"   {right:7.2f}")
-    by_size = ", ".join(f"{n} seeds {k} of {total}" for n, (k, total) in summary["arrays_called_seed"].items())
+    by_size = ", ".join(f"{n} seeds {called} of {met}"
+                        for n, (called, met) in summary["arrays_called_seed"].items())
     if by_size:
         print(f"  seed arrays called a seed, by size: {by_size}")
     print(f"  wrote {args.out}/discrimination_confusion.csv, discrimination_trials.csv, discrimination.png")

@@ -23,7 +23,7 @@ import numpy as np
 from controllers.clustering import ClusteringController, ClusteringParameters
 from experiments.experiment import Experiment, ExperimentError
 from mjsim import WorldConfig, build_world
-from mjsim.clusters import CARRIED_HEIGHT, seed_centres, seed_tilts
+from mjsim.clusters import held_up, seed_centres, seed_tilts
 from mjsim.simulation import SENSING_PERIOD, Simulation
 
 TRIAL_TIME = 12.0  # s
@@ -53,7 +53,7 @@ def pickup_trial(params: ClusteringParameters, rng: np.random.Generator) -> Pick
         if controller.carrying and controller.behaviour_name == "searching":
             break
     centres = seed_centres(world)
-    on_floor = centres[:, 2] <= CARRIED_HEIGHT
+    on_floor = ~held_up(centres)
     lying = seed_tilts(world) > LYING_TILT_DEG
     return PickupTrial(picked=bool(np.any(~on_floor)), lying=int(np.sum(lying & on_floor)))
 

@@ -16,7 +16,7 @@ import numpy as np
 
 from controllers.clustering import ClusteringController
 from experiments.experiment import Experiment
-from mjsim.clusters import CARRIED_HEIGHT, measure, seed_centres
+from mjsim.clusters import held_up, measure, seed_centres
 from mjsim.simulation import SENSING_PERIOD, Simulation
 from mjsim.world import WorldConfig, build_world
 
@@ -80,7 +80,7 @@ def run_replication(experiment: Experiment, index: int, progress: Callable[[floa
     result = Replication(index=index)
 
     def seeds_carried():
-        return seed_centres(world)[:, 2] > CARRIED_HEIGHT
+        return held_up(seed_centres(world))
 
     carried = seeds_carried()
     counts = {"pickups": 0, "drops": 0}

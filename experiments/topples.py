@@ -20,7 +20,7 @@ import numpy as np
 from experiments.diagnostic_cli import parse_experiment
 from experiments.experiment import Experiment
 from experiments.runner import cores_to_spare, replication_simulation
-from mjsim.clusters import CARRIED_HEIGHT, seed_centres, seed_tilts
+from mjsim.clusters import held_up, seed_centres, seed_tilts
 from mjsim.simulation import SENSING_PERIOD
 
 STANDING_DEG = 30.0
@@ -50,7 +50,7 @@ class ToppleWatch:
     def update(self, time: float, controllers) -> list[Topple]:
         world = self.world
         centres = seed_centres(world)
-        held = centres[:, 2] > CARRIED_HEIGHT
+        held = held_up(centres)
         self._last_held[held] = time
         tilt = seed_tilts(world)
         found = []

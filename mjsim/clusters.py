@@ -56,11 +56,16 @@ def seed_tilts(world) -> np.ndarray:
     return np.degrees(np.arccos(np.clip(np.abs(axis_z), 0.0, 1.0)))
 
 
+def held_up(centres: np.ndarray) -> np.ndarray:
+    """For each seed centre (n, 3): whether it is carried, more than ``CARRIED_HEIGHT`` above the floor."""
+    return centres[:, 2] > CARRIED_HEIGHT
+
+
 def measure(centres: np.ndarray, distance: float = DEFAULT_CLUSTER_DISTANCE) -> ClusterStats:
     """Cluster statistics from the seeds' centres (n, 3)."""
     if distance <= 0:
         raise ValueError(f"the cluster distance must be positive, not {distance}")
-    carried = centres[:, 2] > CARRIED_HEIGHT
+    carried = held_up(centres)
     labels = np.full(len(centres), -1, dtype=int)
     floor = np.flatnonzero(~carried)
     if len(floor) == 0:
