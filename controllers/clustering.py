@@ -67,9 +67,13 @@ class ClusteringParameters:
     # Moving back, picking up and dropping.
     back_speed: int = 4
     back_obstacle_threshold: int = 200  # a back sensor above it stops moving back
-    pickup_back_mm: float = 15.0
+    # The open fingers come down on an arc about the arm's hinge that reaches 66 mm from the robot's
+    # centre at a standing seed's height (25 mm), 16 mm beyond where they land. Closed in, the seed found
+    # is 40 to 48 mm from the centre; backed off 35 mm, its near side and its neighbours' are beyond the
+    # arc, which would otherwise land the pads on a neighbour and knock it over.
+    pickup_back_mm: float = 35.0
     pickup_forward_speed: int = 2
-    pickup_forward_limit_mm: float = 35.0
+    pickup_forward_limit_mm: float = 55.0
     pickup_centre_mm: float = 5.0  # on from where the seed cuts the optical barrier, to centre it
     drop_back_mm: float = 50.0  # far enough that the seed coming down clears the one found ...
     drop_forward_mm: float = 24.0  # ... then carried forward to land a few mm short of it ...
