@@ -5,7 +5,9 @@ here, for the bounding angles of every geom) outweighs the rays themselves when 
 27 rays every 20 ms. ``cast`` does every sensor of every robot in one call: for each sensor it keeps the
 geoms whose bounding sphere comes within ``cutoff`` of its origin (the rule ``mj_multiRay`` applies; planes
 are always kept), then intersects each ray with them analytically and reports the nearest hit, its
-distance and the cosine of its incidence.
+distance and the cosine of its incidence. The geoms are tried in the order of a lower bound on their
+distance from the sensor (exact for a box, so for a wall), and a ray stops trying once the next bound
+lies beyond its nearest hit: most rays then never try the three walls they do not meet first.
 ``tests/test_raycast.py`` checks it against MuJoCo's ``mju_rayGeom`` and ``mj_multiRay``, hit for hit.
 
 Geoms are looked up in ``geoms`` (their ids); a geom whose ``owner`` equals a sensor's robot is invisible
@@ -44,40 +46,38 @@ def _nearest_root(a, b, c):
 
 
 @numba.njit(cache=True, nogil=True)
-def _hit(kind, s0, s1, s2, p, v, normal):
-    """Distance along the ray p + x v (geom frame, v a unit vector) to a geom of sizes s0, s1, s2, or -1.
+def _hit(kind, s0, s1, s2, px, py, pz, vx, vy, vz):
+    """Distance along the ray p + x v (geom frame, v a unit vector) to a geom of sizes s0, s1, s2, or -1,
+    and the surface normal there (geom frame): (x, nx, ny, nz).
 
-    Writes the surface normal at the hit (geom frame) into ``normal``.
+    Scalars in and out: arrays passed to a call numba does not inline are reference-counted at every call.
     """
     if kind == PLANE:
-        if v[2] > -_EPS:
-            return -1.0
-        x = -p[2] / v[2]
-        if x < 0 or (s0 > 0 and abs(p[0] + x * v[0]) > s0) or (s1 > 0 and abs(p[1] + x * v[1]) > s1):
-            return -1.0
-        normal[0], normal[1], normal[2] = 0.0, 0.0, 1.0
-        return x
+        if vz > -_EPS:
+            return -1.0, 0.0, 0.0, 0.0
+        x = -pz / vz
+        if x < 0 or (s0 > 0 and abs(px + x * vx) > s0) or (s1 > 0 and abs(py + x * vy) > s1):
+            return -1.0, 0.0, 0.0, 0.0
+        return x, 0.0, 0.0, 1.0
     if kind == SPHERE:
-        x = _nearest_root(1.0, p[0] * v[0] + p[1] * v[1] + p[2] * v[2],
-                          p[0] * p[0] + p[1] * p[1] + p[2] * p[2] - s0 * s0)
-        if x >= 0:
-            for k in range(3):
-                normal[k] = (p[k] + x * v[k]) / s0
-        return x
+        x = _nearest_root(1.0, px * vx + py * vy + pz * vz, px * px + py * py + pz * pz - s0 * s0)
+        if x < 0:
+            return -1.0, 0.0, 0.0, 0.0
+        return x, (px + x * vx) / s0, (py + x * vy) / s0, (pz + x * vz) / s0
     if kind == ELLIPSOID:  # (p + x v)' S (p + x v) = 1 with S = diag(1 / size^2)
         i0, i1, i2 = 1.0 / (s0 * s0), 1.0 / (s1 * s1), 1.0 / (s2 * s2)
-        x = _nearest_root(i0 * v[0] * v[0] + i1 * v[1] * v[1] + i2 * v[2] * v[2],
-                          i0 * v[0] * p[0] + i1 * v[1] * p[1] + i2 * v[2] * p[2],
-                          i0 * p[0] * p[0] + i1 * p[1] * p[1] + i2 * p[2] * p[2] - 1.0)
-        if x >= 0:  # the normal is the gradient S (p + x v), normalised
-            normal[0], normal[1], normal[2] = i0 * (p[0] + x * v[0]), i1 * (p[1] + x * v[1]), i2 * (p[2] + x * v[2])
-            length = np.sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2])
-            for k in range(3):
-                normal[k] /= length
-        return x
+        x = _nearest_root(i0 * vx * vx + i1 * vy * vy + i2 * vz * vz,
+                          i0 * vx * px + i1 * vy * py + i2 * vz * pz,
+                          i0 * px * px + i1 * py * py + i2 * pz * pz - 1.0)
+        if x < 0:
+            return -1.0, 0.0, 0.0, 0.0
+        # the normal is the gradient S (p + x v), normalised
+        nx, ny, nz = i0 * (px + x * vx), i1 * (py + x * vy), i2 * (pz + x * vz)
+        length = np.sqrt(nx * nx + ny * ny + nz * nz)
+        return x, nx / length, ny / length, nz / length
     if kind == BOX:
-        half = (s0, s1, s2)
-        best = -1.0
+        half, p, v = (s0, s1, s2), (px, py, pz), (vx, vy, vz)
+        best, n_axis, n_side = -1.0, 0, 0.0
         for axis in range(3):
             if abs(v[axis]) <= _EPS:
                 continue
@@ -86,37 +86,47 @@ def _hit(kind, s0, s1, s2, p, v, normal):
                 x = (side * half[axis] - p[axis]) / v[axis]
                 if x >= 0 and (best < 0 or x < best) and abs(p[j] + x * v[j]) <= half[j] \
                         and abs(p[k] + x * v[k]) <= half[k]:
-                    best = x
-                    normal[0], normal[1], normal[2] = 0.0, 0.0, 0.0
-                    normal[axis] = side
-        return best
+                    best, n_axis, n_side = x, axis, side
+        if best < 0:
+            return -1.0, 0.0, 0.0, 0.0
+        return best, n_side * (n_axis == 0), n_side * (n_axis == 1), n_side * (n_axis == 2)
     # cylinder and capsule (radius s0, half-length s1 along z): the round side first
-    best = -1.0
-    a = v[0] * v[0] + v[1] * v[1]
+    best, nx, ny, nz = -1.0, 0.0, 0.0, 0.0
+    a = vx * vx + vy * vy
     if a > _EPS:
-        x = _nearest_root(a, v[0] * p[0] + v[1] * p[1], p[0] * p[0] + p[1] * p[1] - s0 * s0)
-        if x >= 0 and abs(p[2] + x * v[2]) <= s1:
-            best = x
-            normal[0], normal[1], normal[2] = (p[0] + x * v[0]) / s0, (p[1] + x * v[1]) / s0, 0.0
+        x = _nearest_root(a, vx * px + vy * py, px * px + py * py - s0 * s0)
+        if x >= 0 and abs(pz + x * vz) <= s1:
+            best, nx, ny, nz = x, (px + x * vx) / s0, (py + x * vy) / s0, 0.0
     if kind == CYLINDER:
-        if abs(v[2]) > _EPS:
+        if abs(vz) > _EPS:
             for side in (-1.0, 1.0):
-                x = (side * s1 - p[2]) / v[2]
+                x = (side * s1 - pz) / vz
                 if x >= 0 and (best < 0 or x < best):
-                    qx, qy = p[0] + x * v[0], p[1] + x * v[1]
+                    qx, qy = px + x * vx, py + x * vy
                     if qx * qx + qy * qy <= s0 * s0:
-                        best = x
-                        normal[0], normal[1], normal[2] = 0.0, 0.0, side
-        return best
+                        best, nx, ny, nz = x, 0.0, 0.0, side
+        return best, nx, ny, nz
     for side in (-1.0, 1.0):  # capsule: the hemispheres at its ends
-        cz = p[2] - side * s1
-        x = _nearest_root(1.0, p[0] * v[0] + p[1] * v[1] + cz * v[2],
-                          p[0] * p[0] + p[1] * p[1] + cz * cz - s0 * s0)
-        if x >= 0 and side * (p[2] + x * v[2]) >= s1 and (best < 0 or x < best):
-            best = x
-            normal[0], normal[1] = (p[0] + x * v[0]) / s0, (p[1] + x * v[1]) / s0
-            normal[2] = (cz + x * v[2]) / s0
-    return best
+        cz = pz - side * s1
+        x = _nearest_root(1.0, px * vx + py * vy + cz * vz, px * px + py * py + cz * cz - s0 * s0)
+        if x >= 0 and side * (pz + x * vz) >= s1 and (best < 0 or x < best):
+            best, nx, ny, nz = x, (px + x * vx) / s0, (py + x * vy) / s0, (cz + x * vz) / s0
+    return best, nx, ny, nz
+
+
+@numba.njit(cache=True, nogil=True)
+def _distance_bound(kind, s0, s1, s2, rbound, dx, dy, dz, xmat):
+    """A lower bound on the distance from a ray's origin to any point of a geom, the origin at (dx, dy, dz)
+    from the geom's centre in the world frame: the exact distance for a box (a wall), the distance to the
+    bounding sphere otherwise."""
+    if kind == BOX:
+        gap = 0.0
+        for k, half in ((0, s0), (1, s1), (2, s2)):
+            out = abs(xmat[k] * dx + xmat[3 + k] * dy + xmat[6 + k] * dz) - half
+            if out > 0:
+                gap += out * out
+        return np.sqrt(gap)
+    return max(0.0, np.sqrt(dx * dx + dy * dy + dz * dz) - rbound)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -138,10 +148,8 @@ def cast(cams, cam_xpos, cam_xmat, local_directions, sensor_robot, geoms, kind, 
         the absolute cosine between the ray and the surface normal.
     """
     n_sensors, n_rays = out_geom.shape
-    near = np.empty(geoms.shape[0], dtype=np.int64)
-    p = np.empty(3)
-    v = np.empty(3)
-    normal = np.empty(3)
+    near = np.empty(geoms.shape[0], dtype=np.int64)  # the geoms a sensor tries, nearest bound first
+    lower = np.empty(geoms.shape[0])  # their bounds
     for s in range(n_sensors):
         cam = cams[s]
         ox, oy, oz = cam_xpos[cam, 0], cam_xpos[cam, 1], cam_xpos[cam, 2]
@@ -154,18 +162,26 @@ def cast(cams, cam_xpos, cam_xmat, local_directions, sensor_robot, geoms, kind, 
         for i in range(geoms.shape[0]):
             if owner[i] == sensor_robot[s]:
                 continue
+            bound = 0.0
             if kind[i] != PLANE:
                 g = geoms[i]
                 dx, dy, dz = xpos[g, 0] - ox, xpos[g, 1] - oy, xpos[g, 2] - oz
                 reach = cutoff + rbound[i]
                 if dx * dx + dy * dy + dz * dz > reach * reach:
                     continue
-            near[count] = i
+                bound = _distance_bound(kind[i], size[i, 0], size[i, 1], size[i, 2], rbound[i], dx, dy, dz, xmat[g])
+            k = count  # insertion sort: the geoms in the order of their bounds
+            while k > 0 and lower[k - 1] > bound:
+                near[k], lower[k] = near[k - 1], lower[k - 1]
+                k -= 1
+            near[k], lower[k] = i, bound
             count += 1
         for r in range(n_rays):
             vx, vy, vz = out_dirs[s, r, 0], out_dirs[s, r, 1], out_dirs[s, r, 2]
             best, best_geom, best_cos = -1.0, -1, 0.0
             for c in range(count):
+                if best >= 0 and lower[c] > best:
+                    break  # this geom and every one after it lie beyond the nearest hit so far
                 i = near[c]
                 g = geoms[i]
                 dx, dy, dz = ox - xpos[g, 0], oy - xpos[g, 1], oz - xpos[g, 2]
@@ -175,13 +191,17 @@ def cast(cams, cam_xpos, cam_xmat, local_directions, sensor_robot, geoms, kind, 
                     rb = rbound[i]
                     if miss2 > rb * rb or along < -rb or (best >= 0 and along - rb > best):
                         continue
-                for k in range(3):  # into the geom's frame: R^T (o - pos) and R^T v
-                    p[k] = xmat[g, k] * dx + xmat[g, 3 + k] * dy + xmat[g, 6 + k] * dz
-                    v[k] = xmat[g, k] * vx + xmat[g, 3 + k] * vy + xmat[g, 6 + k] * vz
-                x = _hit(kind[i], size[i, 0], size[i, 1], size[i, 2], p, v, normal)
+                # into the geom's frame: R^T (o - pos) and R^T v
+                px = xmat[g, 0] * dx + xmat[g, 3] * dy + xmat[g, 6] * dz
+                py = xmat[g, 1] * dx + xmat[g, 4] * dy + xmat[g, 7] * dz
+                pz = xmat[g, 2] * dx + xmat[g, 5] * dy + xmat[g, 8] * dz
+                ux = xmat[g, 0] * vx + xmat[g, 3] * vy + xmat[g, 6] * vz
+                uy = xmat[g, 1] * vx + xmat[g, 4] * vy + xmat[g, 7] * vz
+                uz = xmat[g, 2] * vx + xmat[g, 5] * vy + xmat[g, 8] * vz
+                x, nx, ny, nz = _hit(kind[i], size[i, 0], size[i, 1], size[i, 2], px, py, pz, ux, uy, uz)
                 if x >= 0 and (best < 0 or x < best):
                     best, best_geom = x, g
-                    best_cos = abs(normal[0] * v[0] + normal[1] * v[1] + normal[2] * v[2])
+                    best_cos = abs(nx * ux + ny * uy + nz * uz)
             out_geom[s, r] = best_geom
             out_dist[s, r] = best
             out_cos[s, r] = best_cos
