@@ -1,5 +1,7 @@
 """The pick-up bench: a robot taking a seed out of a cluster of three, in contact dynamics."""
 
+import dataclasses
+
 import numpy as np
 
 from controllers.clustering import ClusteringParameters
@@ -18,3 +20,14 @@ def test_the_bench_refuses_bad_input(capsys):
     assert "no experiment file" in capsys.readouterr().err
     assert main(["--trials", "0"]) == 2
     assert "at least 1" in capsys.readouterr().err
+
+
+def test_backing_off_before_lowering_the_fingers_spares_the_neighbours():
+    """Four of the bench's layouts (``--seed 0``, trials 5, 11, 17, 18) in which lowering the open fingers
+    after backing off only 15 mm knocks a neighbour of the seed over; backed off as by default, none."""
+    default = ClusteringParameters()
+    short = dataclasses.replace(default, pickup_back_mm=15.0, pickup_forward_limit_mm=35.0)
+    streams = np.random.SeedSequence(0).spawn(19)
+    for trial in (5, 11, 17, 18):
+        assert pickup_trial(short, np.random.default_rng(streams[trial])).lying > 0
+        assert pickup_trial(default, np.random.default_rng(streams[trial])).lying == 0
