@@ -3,8 +3,9 @@
 Two copies of replication 0 of the reference setting, one sensing and deciding on a second thread while
 its physics steps (``Simulation(threaded=True)``), one doing everything on one thread, are stepped in
 turns of 5 simulated seconds, so that both see the same load on the machine; their trajectories are the
-same, bit for bit, and the script checks it. Prints each one's wall time per simulated second, the
-ratio, and what that makes for the 1200 s of the default run.
+same, bit for bit, and the script checks it. Prints each one's wall time per simulated second, the part
+of it spent in the physics' steps, the ratio, and what that makes for the 1200 s of the default run. On a
+machine whose two cores slow each other down, the physics is slower beside the second thread.
 
     python benchmarks/second_thread.py [--seconds 120]
 """
@@ -20,6 +21,15 @@ from experiments.runner import replication_simulation
 TURN = 5.0  # simulated seconds each copy runs in its turn
 
 
+def timed(step, totals, key):
+    """``step`` that adds its wall time to ``totals[key]``."""
+    def run():
+        start = time.perf_counter()
+        step()
+        totals[key] += time.perf_counter() - start
+    return run
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=120.0, help="simulated seconds for each copy")
@@ -27,6 +37,9 @@ def main():
     experiment = Experiment()
     sims = {threaded: replication_simulation(experiment, 0, threaded=threaded) for threaded in (False, True)}
     wall = {threaded: 0.0 for threaded in sims}
+    physics = {threaded: 0.0 for threaded in sims}
+    for threaded, sim in sims.items():
+        sim._step_physics = timed(sim._step_physics, physics, threaded)
     for _ in range(max(1, int(round(args.seconds / TURN)))):
         for threaded, sim in sims.items():
             start = time.perf_counter()
@@ -36,7 +49,8 @@ def main():
     simulated = sims[True].time
     for threaded, label in ((False, "one thread "), (True, "two threads")):
         per_s = wall[threaded] / simulated
-        print(f"{label}: {per_s * 1000:6.1f} ms of wall time per simulated s, "
+        print(f"{label}: {per_s * 1000:6.1f} ms of wall time per simulated s "
+              f"({physics[threaded] / simulated * 1000:.1f} ms of it in the physics' steps), "
               f"{per_s * experiment.duration:5.1f} s for the default {experiment.duration:g} s")
     print(f"speed-up {wall[False] / wall[True]:.2f}; same trajectory: {same}")
     if not same:

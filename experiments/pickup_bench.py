@@ -5,7 +5,7 @@ One robot with the clustering controller drives at a cluster of three seeds: the
 ends when the robot has picked something up and turned away, or after 12 simulated seconds. Seeds lying
 on their side at the end were knocked over. This isolates the pick-up from the swarm's noise: the
 5-replication run alone cannot tell a 0.2 change in mean cluster size from chance. 100 trials take about
-a minute.
+half a minute.
 
     python -m experiments.pickup_bench [EXPERIMENT.toml] [--trials N] [--seed S]
 """

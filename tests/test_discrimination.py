@@ -1,7 +1,6 @@
 """The discrimination test bench and its counting."""
 
 import numpy as np
-import pytest
 
 from experiments.discrimination import OBJECTS, Trial, arrays_called_seed, confusion, correct_rate, run_trials
 
@@ -20,7 +19,6 @@ def test_arrays_called_a_seed_are_counted_by_size():
     assert arrays_called_seed(trials) == {2: (1, 2), 4: (1, 1)}
 
 
-@pytest.mark.slow
 def test_the_controller_tells_seeds_from_obstacles_like_the_paper():
     trials = run_trials(120, np.random.default_rng(99), progress=False)
     assert {t.obj for t in trials} == set(OBJECTS)
