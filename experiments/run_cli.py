@@ -258,8 +258,12 @@ def _print_summary(experiment: Experiment, reps: list[Replication], wall: float,
     sim = experiment.duration * len(reps)
     print(f"{experiment.robots} robots, {experiment.seeds} seeds, {experiment.arena:g} m arena, "
           f"{experiment.duration:g} s x {len(reps)} replication(s)")
-    print(f"  mean cluster size at the end: {final.mean():.2f}"
-          + (f" (sd {final.std(ddof=1):.2f}, each: {', '.join(f'{v:.2f}' for v in final)})" if len(reps) > 1 else ""))
+    if np.isnan(final).all():
+        print("  mean cluster size at the end: none, no seed on the floor")
+    else:
+        print(f"  mean cluster size at the end: {final.mean():.2f}"
+              + (f" (sd {final.std(ddof=1):.2f}, each: {', '.join(f'{v:.2f}' for v in final)})" if len(reps) > 1
+                 else ""))
     print(f"  largest cluster: {max(r.rows[-1][4] for r in reps)}; pick-ups {sum(r.rows[-1][6] for r in reps)}, "
           f"drops {sum(r.rows[-1][7] for r in reps)}")
     warnings = [r.warnings for r in reps if r.warnings]

@@ -88,3 +88,9 @@ def test_calibrate_discrimination_prints_and_writes_the_confusion_table(tmp_path
     assert table[0] == "object,seed,obstacle,nothing,timeout,trials,correct_rate"
     assert table[-1].startswith("all,") and table[-1].split(",")[5] == "8"
     assert (tmp_path / "discrimination.png").stat().st_size > 1000
+
+
+def test_a_run_without_seeds_says_so_instead_of_a_mean(tmp_path):
+    result = khepera("run", "--seeds", "0", "--duration", "2", "--out", str(tmp_path))
+    assert result.returncode == 0, result.stderr
+    assert "mean cluster size at the end: none, no seed on the floor" in result.stdout
