@@ -14,7 +14,7 @@ import mujoco
 import numpy as np
 
 from experiments.experiment import Experiment
-from experiments.runner import replication_simulation
+from experiments.runner.three_d import replication_simulation
 from mjsim.ir import MAX_RANGE, RAY_GROUPS
 
 

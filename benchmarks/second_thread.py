@@ -16,7 +16,7 @@ import time
 import numpy as np
 
 from experiments.experiment import Experiment
-from experiments.runner import replication_simulation
+from experiments.runner.three_d import replication_simulation
 
 TURN = 5.0  # simulated seconds each copy runs in its turn
 

@@ -60,3 +60,26 @@ class IRBench:
             self.sim.sense()
             readings.append(self.sim.robots[0].proximity())
         return np.array(readings)
+
+
+def seed_notice_distance(threshold: int, headings_deg=np.arange(-60.0, 61.0, 5.0), step_mm: float = 0.5,
+                         longest_mm: float = 80.0) -> float:
+    """How far from its body (m) a robot with nominal sensors notices a lone seed: the largest distance at
+    which one of its 6 front sensors reads above ``threshold`` at some heading to the seed.
+
+    Deterministic: every gain 1 and no noise.
+    """
+    bench = IRBench("seed", np.random.default_rng(0), nominal=True)
+    farthest = 0.0
+    for distance in np.arange(step_mm, longest_mm + step_mm / 2, step_mm):
+        seen = False
+        for heading in headings_deg:
+            bench.place(float(distance), float(heading))
+            if bench.read(1)[0][:6].max() > threshold:
+                seen = True
+                break
+        if seen:
+            farthest = float(distance)
+        elif farthest:
+            break
+    return farthest / 1000.0

@@ -32,9 +32,18 @@ def assert_one_sentence(result):
     ["frobnicate"],
     ["calibrate", "ir", "--target", "tree"],
     ["calibrate", "ir", "--distances", "9:5:1"],
+    ["run", "--record-every", "0.03"],
+    ["pfsm", "--single-seed", "2"],
+    ["pfsm", "--time-step", "sometimes"],
+    ["pfsm", "--calibrate-from", "no_such_folder"],
+    ["pfsm", "--calibration", "no_such_file.json"],
+    ["pfsm", "--backend", "carrier-pigeon"],
+    ["reproduce", "fig8"],
+    ["reproduce"],
+    ["reproduce", "all", "--replications", "0"],
 ])
 def test_bad_command_lines(args, tmp_path):
-    out = ["--out", str(tmp_path)] if args[0] in ("run", "calibrate") else []
+    out = ["--out", str(tmp_path)] if args[0] in ("run", "calibrate", "pfsm", "reproduce") else []
     assert_one_sentence(khepera(*args, *out))
 
 
@@ -56,7 +65,34 @@ def test_a_missing_experiment_file(tmp_path):
 
 def test_help_works():
     result = khepera("--help")
-    assert result.returncode == 0 and "run" in result.stdout and "calibrate" in result.stdout
+    assert result.returncode == 0
+    for command in ("run", "pfsm", "reproduce", "calibrate"):
+        assert command in result.stdout
+
+
+def test_a_folder_holding_another_experiment_is_refused_and_kept(tmp_path):
+    first = khepera("run", "--robots", "1", "--seeds", "2", "--duration", "2", "--out", str(tmp_path))
+    assert first.returncode == 0, first.stderr
+    before = (tmp_path / "timeseries.csv").read_bytes()
+    result = khepera("run", "--robots", "1", "--seeds", "3", "--duration", "2", "--out", str(tmp_path))
+    assert_one_sentence(result)
+    assert "seeds differ" in result.stderr
+    assert (tmp_path / "timeseries.csv").read_bytes() == before
+    again = khepera("run", "--robots", "1", "--seeds", "2", "--duration", "2", "--out", str(tmp_path))
+    assert again.returncode == 0 and "already in" in again.stdout
+
+
+def test_a_pfsm_run_writes_the_files_of_a_3d_run(tmp_path):
+    result = khepera("pfsm", "--robots", "4", "--seeds", "12", "--duration", "600", "--replications", "3",
+                     "--record-every", "10", "--out", str(tmp_path))
+    assert result.returncode == 0, result.stderr
+    assert "mean cluster size at the end" in result.stdout
+    lines = (tmp_path / "timeseries.csv").read_text().splitlines()
+    assert lines[0] == "replication,time_s,mean_cluster_size,n_clusters,largest_cluster,carried,pickups,drops"
+    assert len(lines) == 1 + 3 * 61
+    meta = json.loads((tmp_path / "run.json").read_text())
+    assert meta["simulator"] == "pfsm" and meta["experiment"]["robots"] == 4
+    assert (tmp_path / "mean_cluster_size.png").stat().st_size > 1000
 
 
 def test_a_tiny_run_from_an_experiment_file(tmp_path):

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from experiments.discrimination import OBJECTS, Trial, arrays_called_seed, confusion, correct_rate, run_trials
+from experiments.studies.discrimination import OBJECTS, Trial, arrays_called_seed, confusion, correct_rate, run_trials
 
 
 def test_counting():

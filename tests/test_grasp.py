@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from conftest import warnings_of
-from experiments.grip_creep import creep, grip_a_seed, main, seed_in_grip
+from experiments.studies.grip_creep import creep, grip_a_seed, main, seed_in_grip
 from mjsim.clusters import seed_tilts
 
 

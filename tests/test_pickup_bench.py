@@ -5,7 +5,7 @@ import dataclasses
 import numpy as np
 
 from controllers.clustering import ClusteringParameters
-from experiments.pickup_bench import main, pickup_trial
+from experiments.studies.pickup_bench import main, pickup_trial
 
 
 def test_the_controller_picks_seeds_out_of_a_cluster_and_the_bench_repeats_itself():

@@ -6,16 +6,17 @@ import numpy as np
 import pytest
 
 from experiments.experiment import Experiment
-from experiments.run_cli import run_experiment
-from experiments.runner import COLUMNS, run_replication
+from experiments.cli.run import run_experiment
+from experiments.records import TIMESERIES_COLUMNS as COLUMNS
+from experiments.runner.three_d import run_replication
 
 
 @pytest.fixture(scope="module")
 def short_run(tmp_path_factory):
     experiment = Experiment(robots=3, seeds=10, duration=300, seed=21)
     out_a = tmp_path_factory.mktemp("a")
-    reps = run_experiment(experiment, out_a, jobs=1, progress=False)
-    return experiment, out_a, reps
+    meta = run_experiment(experiment, out_a, jobs=1, progress=False)
+    return experiment, out_a, meta
 
 
 def test_every_seed_stays_in_the_arena_above_the_floor(short_run):
@@ -35,7 +36,7 @@ def test_every_seed_stays_in_the_arena_above_the_floor(short_run):
 
 
 def test_the_records_are_complete(short_run):
-    experiment, out, reps = short_run
+    experiment, out, _ = short_run
     lines = (out / "timeseries.csv").read_text().splitlines()
     assert lines[0].split(",") == COLUMNS
     assert len(lines) == 1 + 301
@@ -47,7 +48,7 @@ def test_the_records_are_complete(short_run):
     assert meta["wall_time_s"] > 0
     assert meta["versions"]["mujoco"]
     assert meta["experiment"]["robots"] == 3
-    for name in ("mean_cluster_size.png", "start.png", "end.png", "poses_0.npz"):
+    for name in ("mean_cluster_size.png", "start.png", "end.png", "replications/0/poses.npz"):
         assert (out / name).stat().st_size > 1000, name
     last = [float(v) for v in lines[-1].split(",")]
     assert last[6] >= 1, "no seed was picked up in 5 minutes"
@@ -61,16 +62,20 @@ def test_the_same_seed_gives_an_identical_timeseries(short_run, tmp_path):
 
 def test_replications_differ_and_parallel_runs_match_serial_ones(tmp_path):
     experiment = Experiment(robots=2, seeds=6, duration=20, replications=2, seed=4)
-    serial = run_experiment(experiment, tmp_path / "serial", jobs=1, progress=False)
+    from experiments.records import RunFolder
+    from experiments.runner.three_d import load_poses
+
+    run_experiment(experiment, tmp_path / "serial", jobs=1, progress=False)
     run_experiment(experiment, tmp_path / "parallel", jobs=2, progress=False)
-    assert ((tmp_path / "serial" / "timeseries.csv").read_bytes()
-            == (tmp_path / "parallel" / "timeseries.csv").read_bytes())
-    assert not np.array_equal(serial[0].poses[-1], serial[1].poses[-1])
+    for name in ("timeseries.csv", "encounters.csv", "occupancy.csv"):
+        assert (tmp_path / "serial" / name).read_bytes() == (tmp_path / "parallel" / name).read_bytes(), name
+    folder = RunFolder(tmp_path / "serial")
+    assert not np.array_equal(load_poses(folder, 0)[1][-1], load_poses(folder, 1)[1][-1])
 
 
 def test_the_cluster_budget_accounts_for_every_change_in_the_number_of_clusters():
-    from experiments.cluster_budget import cluster_budget
-    from experiments.runner import replication_world
+    from experiments.diagnostics.cluster_budget import cluster_budget
+    from experiments.runner.three_d import replication_world
     from mjsim.clusters import measure, seed_centres
 
     experiment = Experiment(robots=2, seeds=8, arena=0.4, duration=60, seed=3)
@@ -82,14 +87,14 @@ def test_the_cluster_budget_accounts_for_every_change_in_the_number_of_clusters(
 
 
 def test_the_cluster_budget_refuses_a_missing_file(capsys):
-    from experiments.cluster_budget import main
+    from experiments.diagnostics.cluster_budget import main
 
     assert main(["no_such_experiment.toml"]) == 2
     assert "no experiment file" in capsys.readouterr().err
 
 
 def test_the_time_budget_counts_every_robot_tick_and_follows_the_seeds_found():
-    from experiments.time_budget import time_budget
+    from experiments.diagnostics.time_budget import time_budget
 
     experiment = Experiment(robots=2, seeds=8, arena=0.4, duration=60, seed=3)
     time_in, decisions, outcomes = time_budget(experiment, 0)
@@ -104,29 +109,29 @@ def test_the_time_budget_counts_every_robot_tick_and_follows_the_seeds_found():
 
 
 def test_the_time_budget_refuses_a_missing_file(capsys):
-    from experiments.time_budget import main
+    from experiments.diagnostics.time_budget import main
 
     assert main(["no_such_experiment.toml"]) == 2
     assert "no experiment file" in capsys.readouterr().err
 
 
-def test_the_cluster_tables_count_no_more_changes_than_pick_ups_and_drops():
-    from experiments.cluster_tables import cluster_tables
+def test_the_encounters_and_the_occupancy_account_for_the_run(short_run):
+    from experiments.records import RunFolder
 
-    experiment = Experiment(robots=2, seeds=8, arena=0.4, duration=60, seed=3)
-    counts = cluster_tables(experiment, 0)
-    assert sum(n for (_, _, what), n in counts.items() if what == "found") >= 1
-    for (carrying, size, what), n in counts.items():
-        assert size >= 1 and what in ("found", "changed")
-        assert counts[(carrying, size, "changed")] <= counts[(carrying, size, "found")]
-    last = run_replication(experiment, 0).rows[-1]
-    took = sum(n for (carrying, _, what), n in counts.items() if what == "changed" and not carrying)
-    built = sum(n for (carrying, _, what), n in counts.items() if what == "changed" and carrying)
-    assert took <= last[6] and built <= last[7]
-
-
-def test_the_cluster_tables_refuse_a_missing_file(capsys):
-    from experiments.cluster_tables import main
-
-    assert main(["no_such_experiment.toml"]) == 2
-    assert "no experiment file" in capsys.readouterr().err
+    experiment, out, meta = short_run
+    folder = RunFolder(out)
+    encounters, occupancy = folder.table("encounters.csv"), folder.table("occupancy.csv")
+    assert len(encounters["outcome"]) >= 3, "fewer than 3 encounters in 5 minutes"
+    assert set(encounters["outcome"]) <= {"built", "took", "left"}
+    carrying = encounters["carrying"] == 1
+    took = np.count_nonzero((encounters["outcome"] == "took") & ~carrying)
+    built = np.count_nonzero((encounters["outcome"] == "built") & carrying)
+    assert 1 <= took <= meta["pickups"][0] and built <= meta["drops"][0]
+    assert not np.any((encounters["outcome"] == "took") & carrying)
+    assert not np.any((encounters["outcome"] == "built") & ~carrying)
+    lone = encounters["cluster_size"] == 0
+    assert np.all(encounters["outcome"][lone] == "built") and np.all(carrying[lone])
+    assert np.all(encounters["clusters_present"] >= 1)
+    assert occupancy["robot_seconds"].sum() == experiment.robots * experiment.duration
+    assert np.all(occupancy["seeds_on_floor"] <= experiment.seeds)
+    assert np.all(occupancy["n_clusters"] <= occupancy["seeds_on_floor"])

@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 
 from controllers.clustering import ClusteringController
-from experiments.topples import ToppleWatch, main
+from experiments.diagnostics.topples import ToppleWatch, main
 from mjsim import WorldConfig, build_world
 
 

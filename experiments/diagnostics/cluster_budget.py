@@ -6,7 +6,7 @@ lone seed and a drop that joins a seed to a cluster lower the count; a drop that
 knocked out of a cluster, or a pick-up from the middle of a cluster raise it. Prints, per behaviour,
 how many changes went each way and their net sum (negative: the behaviour gathers seeds).
 
-    python -m experiments.cluster_budget [EXPERIMENT.toml] [--replications N] [--duration S]
+    python -m experiments.diagnostics.cluster_budget [EXPERIMENT.toml] [--replications N] [--duration S]
 """
 
 from __future__ import annotations
@@ -16,9 +16,9 @@ import sys
 
 import numpy as np
 
-from experiments.diagnostic_cli import parse_experiment, total_over_replications
+from experiments.diagnostics.common import parse_experiment, total_over_replications
 from experiments.experiment import Experiment
-from experiments.runner import cores_to_spare, replication_simulation
+from experiments.runner.three_d import cores_to_spare, replication_simulation
 from mjsim.clusters import measure, seed_centres
 from mjsim.simulation import SENSING_PERIOD
 

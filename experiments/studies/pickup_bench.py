@@ -7,7 +7,7 @@ on their side at the end were knocked over. This isolates the pick-up from the s
 5-replication run alone cannot tell a 0.2 change in mean cluster size from chance. 100 trials take about
 half a minute.
 
-    python -m experiments.pickup_bench [EXPERIMENT.toml] [--trials N] [--seed S]
+    python -m experiments.studies.pickup_bench [EXPERIMENT.toml] [--trials N] [--seed S]
 """
 
 from __future__ import annotations

@@ -6,7 +6,7 @@ robot searches again, and notes whether it picked the seed up, dropped the one i
 and in which behaviour it gave up ("moving back": something was behind it). Prints the share of time
 in each behaviour, what the discriminations concluded, and the outcome counts.
 
-    python -m experiments.time_budget [EXPERIMENT.toml] [--replications N] [--duration S]
+    python -m experiments.diagnostics.time_budget [EXPERIMENT.toml] [--replications N] [--duration S]
 """
 
 from __future__ import annotations
@@ -14,9 +14,9 @@ from __future__ import annotations
 import collections
 import sys
 
-from experiments.diagnostic_cli import parse_experiment
+from experiments.diagnostics.common import parse_experiment
 from experiments.experiment import Experiment
-from experiments.runner import cores_to_spare, replication_simulation
+from experiments.runner.three_d import cores_to_spare, replication_simulation
 from mjsim.simulation import SENSING_PERIOD
 
 

@@ -6,7 +6,7 @@ robot nearest to it and whether the seed was held up within the last 3 s (a seed
 Prints each topple and a count per cause. Lying seeds cannot be picked up again: a lone one stays a
 cluster of its own, and one in a cluster can no longer be taken out of it.
 
-    python -m experiments.topples [EXPERIMENT.toml] [--replications N] [--duration S]
+    python -m experiments.diagnostics.topples [EXPERIMENT.toml] [--replications N] [--duration S]
 """
 
 from __future__ import annotations
@@ -17,9 +17,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from experiments.diagnostic_cli import parse_experiment
+from experiments.diagnostics.common import parse_experiment
 from experiments.experiment import Experiment
-from experiments.runner import cores_to_spare, replication_simulation
+from experiments.runner.three_d import cores_to_spare, replication_simulation
 from mjsim.clusters import held_up, seed_centres, seed_tilts
 from mjsim.simulation import SENSING_PERIOD
 

@@ -6,7 +6,7 @@ units, each from a fresh grip. It prints how far the seed moved relative to the 
 and vertical (z) parts of that in the fingers' frame. ``--damping`` sets the finger pads' contact damping
 (/s) instead of the model's, for comparison (see the finger pads in ``models/README.md``).
 
-    python -m experiments.grip_creep [--seconds 15] [--damping D ...]
+    python -m experiments.studies.grip_creep [--seconds 15] [--damping D ...]
 """
 
 from __future__ import annotations

@@ -1,0 +1,138 @@
+"""The ``khepera`` command: the clustering experiment in 3D and in the PFSM, the paper's figures, the
+sensor-calibration studies."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from experiments.errors import RunsFailed, UserError
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports a bad command line as one sentence and exit status 2."""
+
+    def error(self, message):
+        _fail(message[0].upper() + message[1:], status=2)
+
+
+def _fail(message: str, status: int = 2):
+    message = message.rstrip()
+    print(f"khepera: {message}{'' if message.endswith('.') else '.'}", file=sys.stderr)
+    sys.exit(status)
+
+
+def number_range(text: str) -> np.ndarray:
+    """``start:stop:step`` (stop included), a comma list, or one number."""
+    try:
+        if ":" in text:
+            parts = [float(p) for p in text.split(":")]
+            if len(parts) != 3 or parts[2] <= 0 or parts[1] < parts[0]:
+                raise ValueError
+            start, stop, step = parts
+            return np.round(np.arange(start, stop + step / 2, step), 9)
+        return np.array([float(p) for p in text.split(",")])
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"'{text}' is not a range: write start:stop:step with a positive step, a list a,b,c or a number")
+
+
+def positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a whole number")
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value} must be at least 1")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="khepera", description=(
+        "A MuJoCo Khepera I with its Gripper turret, and Martinoli and Mondada's seed-clustering "
+        "experiment re-run in 3D contact dynamics and in the paper's probabilistic model (PFSM)."))
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser,
+                                     metavar="{run,pfsm,reproduce,calibrate}")
+    from experiments.cli import calibrate, pfsm, reproduce, run
+
+    run.add_parser(commands)
+    pfsm.add_parser(commands)
+    reproduce.add_parser(commands)
+    calibrate.add_parser(commands, _Parser)
+    return parser
+
+
+def add_experiment_options(parser, out: str) -> None:
+    """The options ``khepera run`` and ``khepera pfsm`` share: the experiment, the runner, the output."""
+    parser.add_argument("experiment", nargs="?", type=Path, help="an experiment file (TOML)")
+    parser.add_argument("--robots", type=int, help="number of robots (default 3)")
+    parser.add_argument("--seeds", type=int, help="number of seeds (default 20)")
+    parser.add_argument("--arena", type=float, help="inner side of the square arena in metres (default 0.8)")
+    parser.add_argument("--duration", type=float, help="simulated seconds (default 1200)")
+    parser.add_argument("--replications", type=int, help="independent replications (default 1)")
+    parser.add_argument("--seed", type=int, help="random seed of the experiment (default 0)")
+    parser.add_argument("--record-every", type=float, dest="record_every", metavar="SECONDS",
+                        help="simulated seconds between rows of the time series (default 1)")
+    add_runner_options(parser)
+    parser.add_argument("--out", type=Path, default=Path(out), help=f"output folder (default {out})")
+
+
+def add_runner_options(parser) -> None:
+    parser.add_argument("--jobs", type=int, default=None,
+                        help="runs at once (default: as many as there are cores)")
+    parser.add_argument("--backend", choices=["local", "ray"], default="local",
+                        help="local processes (default) or a Ray cluster")
+    parser.add_argument("--address", default=None,
+                        help="with --backend ray: the address of a running Ray cluster (default: start one here)")
+
+
+def experiment_from_args(args, **more):
+    """The experiment the file and the options describe; a bad one is a UserError."""
+    from experiments.experiment import Experiment, ExperimentError
+
+    try:
+        experiment = Experiment.from_toml(args.experiment) if args.experiment else Experiment()
+        return experiment.with_overrides(robots=args.robots, seeds=args.seeds, arena=args.arena,
+                                         duration=args.duration, replications=args.replications,
+                                         seed=args.seed, record_every=args.record_every, **more)
+    except ExperimentError as error:
+        raise UserError(str(error))
+    except TypeError as error:  # a TOML value of the wrong kind for a dataclass field
+        raise UserError(f"The experiment is malformed ({error})")
+
+
+def _join_negative_values(argv: list[str]) -> list[str]:
+    """Let ``--headings -180:180:2`` through: argparse would take the value for an option."""
+    joined, i = [], 0
+    while i < len(argv):
+        token = argv[i]
+        if (token.startswith("--") and "=" not in token and i + 1 < len(argv)
+                and len(argv[i + 1]) > 1 and argv[i + 1][0] == "-" and argv[i + 1][1] in "0123456789."):
+            joined.append(f"{token}={argv[i + 1]}")
+            i += 2
+        else:
+            joined.append(token)
+            i += 1
+    return joined
+
+
+def main(argv: list[str] | None = None) -> None:
+    argv = sys.argv[1:] if argv is None else argv
+    args = build_parser().parse_args(_join_negative_values(list(argv)))
+    try:
+        args.handler(args)
+    except RunsFailed as error:
+        _fail(str(error), status=1)
+    except UserError as error:
+        _fail(str(error))
+    except KeyboardInterrupt:
+        _fail("Interrupted; what was finished is in the output folder", status=130)
+    except OSError as error:
+        _fail(f"{error.strerror or error}: {error.filename}" if error.filename else str(error))
+
+
+if __name__ == "__main__":
+    main()

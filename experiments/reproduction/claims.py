@@ -1,0 +1,198 @@
+"""The paper's claims about its figures (section 3), each checked in every model by a stated criterion.
+
+A claim about the paper's robots is checked in the 3D simulation, which stands for them, and also in the
+PFSM, where the paper says what it found there. Each check returns whether the claim holds (None when the
+runs it needs are missing or too short) and the figures behind the verdict.
+
+Criteria, with F(t) a group's mean over replications of the mean cluster size and se its standard error:
+
+- *saturation time* t90: when F first reaches 90 % of its gain at the end (``curves.saturation_time``);
+- *within the spread*: two curves differ by no more than twice the standard error of their difference,
+  sqrt(se_a^2 + se_b^2), at every one of the figure's fixed times.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from experiments.reproduction.curves import Curve, saturation_time
+from experiments.reproduction.plan import Plan
+
+MODELS_CHECKED = ("3d", "pfsm", "pfsm-calibrated")
+
+
+@dataclass
+class Claim:
+    figure: str
+    paper: str  # what the paper says
+    criterion: str
+    results: dict = field(default_factory=dict)  # model -> (holds: bool | None, detail: str)
+    expected: dict = field(default_factory=dict)  # model -> what the paper found there (True/False), if it says
+
+
+def _se(curve: Curve, t: float) -> float:
+    return curve.at(t, curve.sd) / math.sqrt(max(1, curve.replications))
+
+
+def _t90_text(items) -> str:
+    return ", ".join(f"{label} {t:.0f} s" for label, t in items)
+
+
+def check_all(plan: Plan, curves: dict) -> list[Claim]:
+    claims = []
+    names = set(plan.figures)
+    if "fig9" in names:
+        claims.append(_groups_saturate_first(plan, curves))
+    if "fig10" in names:
+        claims += _ten_seeds(plan, curves)
+    if "fig11" in names:
+        claims.append(_density(plan, curves))
+    if "fig12" in names:
+        claims.append(_superlinearity(plan, curves))
+    if "fig13" in names:
+        claims += _long(plan, curves)
+    return claims
+
+
+def _groups_saturate_first(plan, curves) -> Claim:
+    figure = plan.figures["fig9"]
+    claim = Claim("fig9", "With the real robots the groups of 4 and 5 saturate more rapidly than the smaller "
+                  "groups (interference); in the PFSM they do not.",
+                  "t90 of 4 and 5 robots below the t90 of every group of 1 to 3 robots.",
+                  expected={"3d": True, "pfsm": False})
+    for model in MODELS_CHECKED:
+        found = [(plan.experiments[n].robots, curves.get((model, n))) for n in figure.runs]
+        if any(c is None for _, c in found):
+            claim.results[model] = (None, "runs missing")
+            continue
+        t90 = {robots: saturation_time(c) for robots, c in found}
+        big = [t90[k] for k in (4, 5) if k in t90]
+        small = [t90[k] for k in (1, 2, 3) if k in t90]
+        holds = bool(big and small and max(big) < min(small))
+        claim.results[model] = (holds, "t90: " + _t90_text((f"{k} robots", t) for k, t in sorted(t90.items())))
+    return claim
+
+
+def _ten_seeds(plan, curves) -> list[Claim]:
+    figure = plan.figures["fig10"]
+    first = Claim("fig10", "With ten seeds the real robots' fitness rises fast but saturates after about 300 s.",
+                  "t90 of 10 seeds at most 450 s, and below the t90 of 20 and 40 seeds.",
+                  expected={"3d": True})
+    second = Claim("fig10", "In the PFSM the number of seeds changes the slope only slightly.",
+                   "F at the last fixed time of 10 and 40 seeds within 25 % of 20 seeds'.",
+                   expected={"pfsm": True})
+    for model in MODELS_CHECKED:
+        found = {plan.experiments[n].seeds: curves.get((model, n)) for n in figure.runs}
+        if any(c is None for c in found.values()) or not {10, 20, 40} <= set(found):
+            first.results[model] = second.results[model] = (None, "runs missing")
+            continue
+        t90 = {k: saturation_time(c) for k, c in found.items()}
+        holds = t90[10] <= 450 and t90[10] < min(t90[20], t90[40])
+        first.results[model] = (holds, "t90: " + _t90_text((f"{k} seeds", t) for k, t in sorted(t90.items())))
+        end = min(float(c.times[-1]) for c in found.values())
+        values = {k: c.at(end) for k, c in found.items()}
+        spread = max(abs(values[10] / values[20] - 1), abs(values[40] / values[20] - 1))
+        second.results[model] = (spread <= 0.25, f"F({end:.0f} s): " + ", ".join(
+            f"{k} seeds {v:.2f}" for k, v in sorted(values.items())) + f"; largest difference {spread:.0%}")
+    return [first, second]
+
+
+def _density(plan, curves) -> Claim:
+    figure = plan.figures["fig11"]
+    claim = Claim("fig11", "Doubling the robots, the seeds and the surface gives the same fitness: the differences "
+                  "are negligible given the repeatability, in the robots and in the PFSM.",
+                  "each pair (1 and 2, 3 and 6, 5 and 10 robots) within the spread at every fixed time.",
+                  expected={"3d": True, "pfsm": True})
+    small, large = figure.panel_rows
+    for model in MODELS_CHECKED:
+        pairs = [(curves.get((model, a)), curves.get((model, b))) for a, b in zip(small, large)]
+        if any(a is None or b is None for a, b in pairs):
+            claim.results[model] = (None, "runs missing")
+            continue
+        details, agree = [], 0
+        for (a, b), name in zip(pairs, small):
+            times = [t for t in figure.times if t <= min(a.times[-1], b.times[-1]) + 1e-9]
+            worst = max((abs(a.at(t) - b.at(t)) / max(1e-9, math.hypot(_se(a, t), _se(b, t))) for t in times),
+                        default=float("nan"))
+            agree += worst <= 2
+            details.append(f"{a.robots} vs {b.robots} robots: largest difference {worst:.1f} se")
+        claim.results[model] = (agree == len(pairs), f"{agree} of {len(pairs)} pairs within the spread ("
+                                + "; ".join(details) + ")")
+    return claim
+
+
+def _superlinearity(plan, curves) -> Claim:
+    figure = plan.figures["fig12"]
+    claim = Claim("fig12", "No superlinearity: a robot in a group never does better than the robot alone "
+                  "(in the robots, 4 and 5 are sublinear).",
+                  "no group's gain per teammate above the single robot's by more than twice the standard error "
+                  "of their difference, at any fixed time.", expected={"3d": True, "pfsm": True})
+    for model in MODELS_CHECKED:
+        found = [(plan.experiments[n].robots, curves.get((model, n))) for n in figure.runs]
+        if any(c is None for _, c in found):
+            claim.results[model] = (None, "runs missing")
+            continue
+        one = next((c.per_teammate() for k, c in found if k == 1), None)
+        if one is None:
+            claim.results[model] = (None, "no single robot")
+            continue
+        worst, where = -np.inf, ""
+        for k, c in found:
+            if k == 1:
+                continue
+            team = c.per_teammate()
+            for t in figure.times:
+                if t > team.times[-1] + 1e-9:
+                    continue
+                excess = (team.at(t) - one.at(t)) / max(1e-9, math.hypot(_se(team, t), _se(one, t)))
+                if excess > worst:
+                    worst, where = excess, f"{k} robots at {t:.0f} s"
+        ratios = ", ".join(f"{k} robots {c.per_teammate().at(figure.times[-1]) / max(1e-9, one.at(figure.times[-1])):.2f}"
+                           for k, c in found if k != 1)
+        claim.results[model] = (worst <= 2, f"gain per teammate against the single robot's at "
+                                            f"{figure.times[-1]:.0f} s: {ratios}; largest excess {worst:.1f} se "
+                                            f"({where})")
+    return claim
+
+
+def _long(plan, curves) -> list[Claim]:
+    figure = plan.figures["fig13"]
+    name = figure.runs[0]
+    saturate = Claim("fig13", "In the long experiment the real robots' fitness saturates after about 3000 s.",
+                     "t90 at most 4500 s in the 2-hour runs.", expected={"3d": True})
+    curve = curves.get(("3d", name))
+    if curve is None or curve.times[-1] < 3000:
+        saturate.results["3d"] = (None, "the 3D runs are missing or shorter than 3000 s")
+    else:
+        t90 = saturation_time(curve)
+        saturate.results["3d"] = (t90 <= 4500, f"t90 {t90:.0f} s; F at 3000 s {curve.at(3000):.2f}, at the end "
+                                               f"{curve.mean[-1]:.2f}")
+    one = Claim("fig13", "In 7 days the PFSM gathers the seeds towards a single cluster.",
+                "at the end, on average at most 1.5 clusters, and the largest holds 90 % of the seeds or more.",
+                expected={"pfsm": True})
+    for model in ("pfsm", "pfsm-calibrated"):
+        c = curves.get((model, name))
+        if c is None:
+            one.results[model] = (None, "runs missing")
+            continue
+        clusters, largest = float(np.mean(c.clusters[:, -1])), float(np.mean(c.largest[:, -1]))
+        holds = clusters <= 1.5 and largest >= 0.9 * c.seeds
+        one.results[model] = (holds, f"after {c.times[-1] / 86400:.1f} days: {clusters:.2f} clusters, the largest "
+                                     f"{largest:.1f} of {c.seeds} seeds, mean size {c.mean[-1]:.2f}")
+    stays = Claim("fig13", "With single-seed clusters the PFSM's fitness stops growing after about 40 minutes and "
+                  "the mean cluster size stays about 3.",
+                  "from 40 minutes to the end the mean stays between 2 and 4 and ends within 1 of its value at "
+                  "40 minutes.", expected={"pfsm": True})
+    if figure.pfsm_only:
+        c = curves.get(("pfsm", figure.pfsm_only[0]))
+        if c is None or c.times[-1] < 2400:
+            stays.results["pfsm"] = (None, "the single-seed run is missing or shorter than 40 minutes")
+        else:
+            late = c.mean[c.times >= 2400]
+            holds = bool(np.all((late >= 2) & (late <= 4)) and abs(late[-1] - late[0]) <= 1)
+            stays.results["pfsm"] = (holds, f"F at 40 minutes {late[0]:.2f}, lowest {late.min():.2f} and highest "
+                                            f"{late.max():.2f} after it, {late[-1]:.2f} at the end")
+    return [saturate, one, stays]

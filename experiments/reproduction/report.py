@@ -1,0 +1,245 @@
+"""``report.md``: the whole reproduction in one page, every number in it computed from the run folders."""
+
+from __future__ import annotations
+
+import math
+import os
+import platform
+from datetime import date
+from pathlib import Path
+
+import numpy as np
+
+from experiments.reproduction.claims import Claim
+from experiments.reproduction.curves import Curve
+from experiments.reproduction.figures import pick_times, table_at
+from experiments.reproduction.plan import MODEL_NAMES, Plan
+from pfsm import PAPER_CONSTRUCTION, PAPER_DESTRUCTION
+
+TABLE_MODELS = ("3d", "pfsm", "pfsm-calibrated")
+PAPER_ROBOTS_ERROR, PAPER_PFSM_ERROR = 0.25, 0.20
+
+
+def _verdict(holds) -> str:
+    return {True: "holds", False: "does not hold", None: "not checked"}[holds]
+
+
+def _agreement(claim: Claim, model: str) -> str:
+    holds = claim.results.get(model, (None, ""))[0]
+    expected = claim.expected.get(model)
+    if holds is None or expected is None:
+        return ""
+    return " (as the paper found)" if holds == expected else " (unlike the paper)"
+
+
+def prediction_errors(plan: Plan, curves: dict) -> list[tuple[str, float, str]]:
+    """For every 20-minute configuration: the calibrated PFSM's largest relative error against the 3D mean at
+    every minute from 5 minutes to the end."""
+    out = []
+    for name in plan.names("pfsm-calibrated"):
+        a, b = curves.get(("3d", name)), curves.get(("pfsm-calibrated", name))
+        if a is None or b is None:
+            continue
+        end = min(float(a.times[-1]), float(b.times[-1]), 1200.0 if a.times[-1] <= 1200 else float(a.times[-1]))
+        minutes = np.arange(300.0, end + 1e-9, 60.0)
+        if not len(minutes):
+            continue
+        errors = [abs(b.at(t) / a.at(t) - 1) for t in minutes]
+        worst = int(np.argmax(errors))
+        out.append((name, float(errors[worst]), f"{minutes[worst]:.0f} s"))
+    return out
+
+
+def write(path: Path, plan: Plan, curves: dict[tuple[str, str], Curve], claims: list[Claim],
+          calibration: dict | None, model_info: dict, sweep: list[tuple[float, list[float]]] | None,
+          command: str, wall_time_s: float, files: list[str], failures: list[str], notes: list[str] = ()) -> None:
+    lines: list[str] = []
+    add = lines.append
+    add("# Martinoli and Mondada's clustering experiment, reproduced")
+    add("")
+    add(f"Written by `{command}` on {date.today().isoformat()}, on {platform.platform()} with "
+        f"{os.cpu_count()} cores, in {wall_time_s / 60:.1f} minutes of wall time for what this invocation ran "
+        f"(runs already in the folder were kept). Every number below is computed from the run folders beside "
+        f"this file; rerun the command to remake it.")
+    add("")
+    if failures:
+        add(f"**{len(failures)} run(s) failed** and are missing below: " + "; ".join(failures))
+        add("")
+    for note in notes:
+        add(f"**{note}**")
+        add("")
+    add("## The models")
+    add("")
+    add("- **3D simulation** (`3d/`): the MuJoCo Khepera model with the paper's subsumption controller, "
+        "standing in for the paper's robots (`khepera run`).")
+    geo = model_info.get("geometry", {})
+    if geo:
+        add(f"- **PFSM with the paper's tables** (`pfsm/`, `khepera pfsm`): Tables 1 and 2, extended beyond them "
+            f"with P(n) = 1 / (a + b (n - 1)) fitted from size 2 up (construction a = {model_info['construction_fit'][0]:.3f}, "
+            f"b = {model_info['construction_fit'][1]:.3f}; destruction a = {model_info['destruction_fit'][0]:.3f}, "
+            f"b = {model_info['destruction_fit'][1]:.3f}; Table 1's lost size 10 becomes "
+            f"{model_info['construction'][10]:.3f}). A robot, a point, finds a cluster of n seeds in a row when "
+            f"its centre lands within R = {geo['reach'] * 1000:.1f} mm of one of the seeds: the robot's radius "
+            f"{geo['robot_radius'] * 1000:.1f} mm and the seed's {geo['seed_radius'] * 1000:.1f} mm read from "
+            f"the MJCF, and {geo['detection_range'] * 1000:.1f} mm, the distance from its body at which the 3D "
+            f"model's IR sensors notice a seed at the controller's threshold. The detection area is "
+            f"a(n) = pi R^2 + 2 R (n - 1) {geo['seed_spacing'] * 1000:.0f} mm: {model_info['area_1'] * 1e4:.1f} cm^2 "
+            f"for a lone seed. An iteration lasts half the time a robot at 80 mm/s takes to cross sqrt(surface / "
+            f"clusters), counting the clusters at the start: {model_info['iteration_time_s']:.3f} s in the "
+            f"reference setting. Following the clusters as they merge instead (`pfsm-following/`) charges twice "
+            f"for fewer finds, which the shrinking detection areas already make rarer: see below.")
+    add("- **PFSM calibrated on the 3D runs** (`pfsm-calibrated/`, `khepera pfsm --calibrate-from`): the tables "
+        "and encounter rates measured in the 3D runs of the reference setting, used unchanged for every other "
+        "setting.")
+    add("")
+    add("Relative error, as the paper computes it: the standard error of the mean over the replications, "
+        "relative to the mean, the largest over all recorded moments from 1 s on.")
+    add("")
+    for figure in plan.figures.values():
+        add(f"## Figure {figure.name[3:]}: {figure.caption}")
+        add("")
+        add(f"![{figure.name}]({figure.name}.png)")
+        add("")
+        add(f"Curves: [`{figure.name}.csv`]({figure.name}.csv). Mean cluster size (mean ± sd over replications):")
+        add("")
+        for models, names, times in (("3d",), figure.runs, figure.times), \
+                (("pfsm", "pfsm-calibrated"), list(figure.runs) + list(figure.pfsm_only),
+                 figure.pfsm_times or figure.times):
+            sample = next((curves.get((m, n)) for m in models for n in names if curves.get((m, n)) is not None), None)
+            chosen = pick_times(times, sample)
+            add("| configuration | model | replications | " + " | ".join(f"{t:g} s" for t in chosen)
+                + " | relative error |")
+            add("|---|---|---|" + "---|" * len(chosen) + "---|")
+            for name in names:
+                for model in models:
+                    if model == "pfsm-calibrated" and name in figure.pfsm_only:
+                        continue
+                    curve = curves.get((model, name))
+                    if curve is None:
+                        continue
+                    label = plan.label(name, figure) + (", single-seed clusters" if name in figure.pfsm_only else "")
+                    error = curve.relative_error()
+                    error_text = f"{error:.0%}" if math.isfinite(error) else "-"
+                    add(f"| {label} (`{name}`) | {MODEL_NAMES[model]} | {curve.replications} | "
+                        + " | ".join(table_at(curve, chosen)) + f" | {error_text} |")
+            add("")
+    add("## Relative errors against the paper's")
+    add("")
+    for model, bound, who in (("3d", PAPER_ROBOTS_ERROR, "its robots"), ("pfsm", PAPER_PFSM_ERROR, "its PFSM"),
+                              ("pfsm-calibrated", PAPER_PFSM_ERROR, "its PFSM")):
+        errors = {n: c.relative_error() for (m, n), c in curves.items() if m == model}
+        errors = {n: e for n, e in errors.items() if math.isfinite(e)}
+        if errors:
+            worst = max(errors, key=errors.get)
+            under = sum(e < bound for e in errors.values())
+            add(f"- {MODEL_NAMES[model]}: largest {errors[worst]:.0%} (`{worst}`); {under} of {len(errors)} "
+                f"configurations under the {bound:.0%} the paper reports for {who}.")
+    add("")
+    if calibration:
+        add("## The PFSM calibrated on the 3D runs")
+        add("")
+        source = calibration.get("source", {})
+        add(f"Estimated by `khepera pfsm --calibrate-from {source.get('folder', '')}` from "
+            f"{source.get('replications', '?')} replications: [`calibration.json`](calibration.json). A size with "
+            f"fewer than {calibration['min_count']} encounters takes the fitted P(n) (marked *); intervals are "
+            f"Wilson 95 %.")
+        add("")
+        add("| size | found carrying | built | share [95 %] | used | Table 1 | found empty | took | share [95 %] "
+            "| used | Table 2 |")
+        add("|---|---|---|---|---|---|---|---|---|---|---|")
+        tables = calibration["tables"]
+        sizes = sorted({int(s) for t in tables.values() for s in t["by_size"]})
+        for n in sizes:
+            cells = []
+            for name, paper in (("construction", PAPER_CONSTRUCTION), ("destruction", PAPER_DESTRUCTION)):
+                row = tables[name]["by_size"].get(str(n))
+                given = f"{paper[n]:.2f}" if n < len(paper) else "-"
+                if row is None:
+                    cells += ["0", "0", "-", "-", given]
+                else:
+                    mark = "" if row["source"] == "measured" else "*"
+                    cells += [str(row["found"]), str(row["changed"]),
+                              f"{row['share']:.2f} [{row['ci95'][0]:.2f}, {row['ci95'][1]:.2f}]",
+                              f"{row['used']:.2f}{mark}", given]
+            add(f"| {n} | " + " | ".join(cells) + " |")
+        add("")
+        for name in ("construction", "destruction"):
+            fit = tables[name]["fit"]
+            add(f"- {name.capitalize()} fit: a = {fit['a']:.3f}, b = {fit['b']:.3f}.")
+        rate = calibration["encounter_rate"]
+        exposure = calibration["exposure"]
+        paper_rate = 1.0 / model_info["iteration_time_s"] if model_info.get("iteration_time_s") else float("nan")
+        add(f"- Encounter rate, per robot-second per unit of relative detection area: "
+            f"{rate['without_seed']:.4f} [{rate['ci95_without_seed'][0]:.4f}, {rate['ci95_without_seed'][1]:.4f}] "
+            f"without a seed ({exposure['without_seed']['encounters']} encounters in "
+            f"{exposure['without_seed']['robot_seconds']:.0f} robot-s), {rate['with_seed']:.4f} "
+            f"[{rate['ci95_with_seed'][0]:.4f}, {rate['ci95_with_seed'][1]:.4f}] with one "
+            f"({exposure['with_seed']['encounters']} in {exposure['with_seed']['robot_seconds']:.0f} robot-s). "
+            f"The paper's rule (a robot lands somewhere new every iteration) amounts to 1 / iteration = "
+            f"{paper_rate:.3f}: the 3D robots find clusters {paper_rate / max(1e-12, rate['without_seed']):.0f} "
+            f"times less often, because most of their time goes to discriminating, handling seeds, avoiding and "
+            f"turning, which the PFSM's iteration leaves out.")
+        lone = calibration["lone_drops"]
+        add(f"- Lone drops (a seed set down away from every cluster): {lone['count']} in "
+            f"{lone['carrying_robot_seconds']:.0f} carrying robot-s, {calibration['lone_drop_rate']:.5f} per s.")
+        add("")
+        add("Encounter rate against the clusters present (per robot-second), measured and as the detection-area "
+            "model has it:")
+        add("")
+        add("| clusters present | robot-s | encounters | measured | model |")
+        add("|---|---|---|---|---|")
+        for row in calibration["rate_by_clusters_present"]:
+            if row["robot_seconds"] >= 30:
+                add(f"| {row['clusters_present']} | {row['robot_seconds']:.0f} | {row['encounters']} | "
+                    f"{row['observed_rate']:.4f} | {row['model_rate']:.4f} |")
+        add("")
+        errors = prediction_errors(plan, curves)
+        if errors:
+            add("Largest relative error of the calibrated PFSM's mean against the 3D mean, at every minute from "
+                "5 minutes to the end (target: 20 % in the reference setting, on which it is calibrated):")
+            add("")
+            add("| configuration | largest error | at |")
+            add("|---|---|---|")
+            for name, error, at in errors:
+                add(f"| `{name}`{' (calibrated on)' if name == plan.calibrate_on else ''} | {error:.0%} | {at} |")
+            add("")
+    following = [(n, curves.get(("pfsm", n)), curves.get(("pfsm-following", n))) for n in plan.names("pfsm-following")]
+    following = [(n, a, b) for n, a, b in following if a is not None and b is not None]
+    if following:
+        add("## Iterations of a fixed time, or following the clusters")
+        add("")
+        add("The paper converts iterations into time with the mean distance between clusters, without saying "
+            "whether it is the initial one. Fixed (the default) against following the clusters as they merge, "
+            "mean cluster size at the end:")
+        add("")
+        add("| configuration | fixed | following |")
+        add("|---|---|---|")
+        for name, a, b in following:
+            add(f"| `{name}` ({a.times[-1]:g} s) | {a.mean[-1]:.2f} | {b.mean[-1]:.2f} |")
+        add("")
+    if sweep:
+        add("## The single-seed probability")
+        add("")
+        add("The paper gives no value for the probability of building single-seed clusters; "
+            "`fig13_long_single_seed.toml` takes 0.11 (see that file). The 7-day PFSM with other values "
+            "(mean cluster size, mean over the file's replications):")
+        add("")
+        add("| single-seed probability | 20 min | 40 min | 2 h | 1 day | 7 days |")
+        add("|---|---|---|---|---|---|")
+        for value, row in sweep:
+            add(f"| {value:g} | " + " | ".join(f"{v:.2f}" for v in row) + " |")
+        add("")
+    if claims:
+        add("## The paper's claims, one by one")
+        add("")
+        for claim in claims:
+            add(f"**Figure {claim.figure[3:]}.** {claim.paper} *Criterion:* {claim.criterion}")
+            add("")
+            for model, (holds, detail) in claim.results.items():
+                add(f"- {MODEL_NAMES[model]}: {_verdict(holds)}{_agreement(claim, model)}. {detail}.")
+            add("")
+    add("## Files")
+    add("")
+    add("Figures and their curves: " + ", ".join(f"`{f}`" for f in files) + ". Run folders: "
+        + ", ".join(f"`{m}/`" for m in ("3d", "pfsm", "pfsm-following", "pfsm-calibrated")) + ".")
+    path.write_text("\n".join(lines) + "\n")

@@ -1,0 +1,181 @@
+"""Where tasks run: ``local`` processes (or the calling process for one job), or a Ray cluster.
+
+Both call ``advance(task, seconds)`` as simulated seconds pass and ``finished(task, result, error,
+reported)`` once per task, in the calling process, with ``error`` a one-line description when the task
+raised. A task's failure never stops the others.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import time
+import traceback
+
+from experiments.errors import UserError
+
+BACKENDS = ("local", "ray")
+PROGRESS_EVERY = 10.0  # simulated seconds between progress reports from a Ray task
+
+
+def workers(backend: str, jobs: int | None, tasks: int) -> int:
+    """How many tasks run at once: ``jobs``, or one per core (local); Ray decides for itself."""
+    if backend == "ray":
+        return jobs or 0
+    return max(1, min(tasks, jobs or os.cpu_count() or 1))
+
+
+def execute_all(backend: str, tasks, jobs: int, address: str | None, advance, finished) -> None:
+    if backend == "ray":
+        _ray(tasks, address, jobs, advance, finished)
+    elif jobs == 1:
+        _in_process(tasks, advance, finished)
+    else:
+        _processes(tasks, jobs, advance, finished)
+
+
+def _describe(error: BaseException) -> str:
+    return f"{type(error).__name__}: {error}".strip()
+
+
+def _in_process(tasks, advance, finished) -> None:
+    from experiments.runner import execute
+    from experiments.runner.three_d import cores_to_spare
+
+    for task in tasks:
+        reported = [0.0]
+
+        def progress(seconds, task=task):
+            reported[0] += seconds
+            advance(task, seconds)
+
+        try:
+            result = execute(task, progress, threaded=cores_to_spare(1))
+        except KeyboardInterrupt:
+            raise
+        except Exception as error:  # a failing task is reported, the others go on
+            finished(task, None, _describe(error), reported[0])
+            continue
+        finished(task, result, None, reported[0])
+
+
+def _guarded(task, queue, key, threaded):
+    """Run a task in a worker process; failures come back as text, so that any error crosses over."""
+    from experiments.runner import execute
+
+    try:
+        return execute(task, lambda seconds: queue.put((key, seconds)), threaded=threaded, threads=1), None
+    except Exception as error:
+        return None, _describe(error) + "\n" + traceback.format_exc(limit=-3)
+
+
+def _processes(tasks, jobs: int, advance, finished) -> None:
+    from experiments.runner.three_d import cores_to_spare
+
+    threaded = cores_to_spare(jobs)
+    context = multiprocessing.get_context("spawn")
+    with context.Manager() as manager:
+        queue = manager.Queue()
+        pool = context.Pool(jobs)
+        try:
+            pending = {key: (task, pool.apply_async(_guarded, (task, queue, key, threaded)))
+                       for key, task in enumerate(tasks)}
+            reported = dict.fromkeys(pending, 0.0)
+
+            def drain():
+                while not queue.empty():
+                    key, seconds = queue.get()
+                    reported[key] += seconds
+                    advance(tasks[key], seconds)
+
+            while pending:
+                drain()
+                for key in [k for k, (_, job) in pending.items() if job.ready()]:
+                    task, job = pending.pop(key)
+                    drain()
+                    try:
+                        result, error = job.get()
+                    except Exception as crash:  # the worker itself died
+                        result, error = None, _describe(crash)
+                    finished(task, result, error.splitlines()[0] if error else None, reported[key])
+                time.sleep(0.05)
+            pool.close()
+        finally:
+            pool.terminate()
+            pool.join()
+
+
+def _ray(tasks, address: str | None, jobs: int, advance, finished) -> None:
+    try:
+        import ray
+    except ImportError:
+        raise UserError("The Ray backend needs Ray: pip install 'khepera-mujoco[ray]'")
+    started_here = not ray.is_initialized()
+    if started_here:
+        try:
+            ray.init(address=address, include_dashboard=False, log_to_driver=False,
+                     logging_level="ERROR", **({"num_cpus": jobs} if jobs and address is None else {}))
+        except (ConnectionError, RuntimeError, ValueError) as error:
+            raise UserError(f"Could not reach a Ray cluster at {address}: {error}" if address
+                            else f"Could not start Ray here: {error}")
+    try:
+        _ray_run(ray, tasks, advance, finished)
+    finally:
+        if started_here:
+            ray.shutdown()
+
+
+def _ray_run(ray, tasks, advance, finished) -> None:
+    @ray.remote
+    class Progress:
+        def __init__(self):
+            self.seconds = {}
+
+        def add(self, key, seconds):
+            self.seconds[key] = self.seconds.get(key, 0.0) + seconds
+
+        def take(self):
+            seconds, self.seconds = self.seconds, {}
+            return seconds
+
+    @ray.remote(num_cpus=1, max_retries=0)
+    def remote_task(task, key, progress):
+        from experiments.runner import execute
+
+        pending = [0.0]
+
+        def report(seconds):
+            pending[0] += seconds
+            if pending[0] >= PROGRESS_EVERY:
+                progress.add.remote(key, pending[0])
+                pending[0] = 0.0
+
+        try:
+            return execute(task, report, threaded=False, threads=1), None
+        except Exception as error:
+            return None, _describe(error)
+
+    progress = Progress.remote()
+    refs = {remote_task.remote(task, key, progress): (key, task) for key, task in enumerate(tasks)}
+    reported = {key: 0.0 for key in range(len(tasks))}
+
+    def poll():
+        for key, seconds in ray.get(progress.take.remote()).items():
+            reported[key] += seconds
+            advance(tasks[key], seconds)
+
+    try:
+        while refs:
+            ready, _ = ray.wait(list(refs), num_returns=1, timeout=0.5)
+            poll()
+            for ref in ready:
+                key, task = refs.pop(ref)
+                try:
+                    result, error = ray.get(ref)
+                except Exception as crash:  # the worker died
+                    result, error = None, _describe(crash).splitlines()[0]
+                finished(task, result, error, reported[key])
+    except KeyboardInterrupt:
+        for ref in refs:
+            ray.cancel(ref, force=True)
+        raise

@@ -1,0 +1,13 @@
+"""The paper's macroscopic model of the clustering experiment: a probabilistic finite state machine (PFSM).
+
+Plain numpy, and numba for the simulation's inner loop; it imports nothing of MuJoCo, ``mjsim`` or
+``controllers``: the sizes and tables it needs come in as parameters.
+"""
+
+from pfsm.calibration import Calibration, calibrate
+from pfsm.geometry import Geometry
+from pfsm.model import PFSM, RECORDED, Records, record_times
+from pfsm.tables import PAPER_CONSTRUCTION, PAPER_DESTRUCTION, InverseLinear, Table, paper_tables
+
+__all__ = ["Calibration", "Geometry", "InverseLinear", "PAPER_CONSTRUCTION", "PAPER_DESTRUCTION", "PFSM",
+           "RECORDED", "Records", "Table", "calibrate", "paper_tables", "record_times"]

@@ -1,0 +1,72 @@
+"""Detection areas: where in the arena a robot, taken as a point, finds a cluster.
+
+The paper's first random process (figure 8a) puts the robot at a random place each iteration; it has found
+a cluster when that place lies in the cluster's detection area, so a cluster is found with probability
+(its detection area) / (the arena's surface). Here the areas come from the set-up's geometry:
+
+- a cluster is an array of n seeds in a row, neighbours ``seed_spacing`` apart centre to centre
+  (section 2.1.2: "the typical form of a cluster will be more or less an array of objects"); by default
+  the seeds touch, ``seed_spacing`` = 2 ``seed_radius``;
+- a robot notices a seed when the seed's nearest surface comes within ``detection_range`` of the robot's
+  body (its front sensors' range for a seed), so the robot's centre is then within
+  R = ``robot_radius`` + ``detection_range`` + ``seed_radius`` of the seed's centre;
+- the detection area of the array is the set of points within R of any of its seeds' centres: a stadium,
+  a disc of radius R stretched along the row,
+
+      a(n) = pi R^2 + 2 R (n - 1) seed_spacing.
+
+The sizes come in as parameters: ``khepera pfsm`` reads the radii from the MJCF and measures the range with
+the 3D model's IR sensors (``mjsim.calibration.seed_notice_distance``). Because a(n) is linear in n, the
+total area of all clusters depends only on how many clusters there are and how many seeds lie in them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """Sizes in metres."""
+
+    seed_radius: float
+    robot_radius: float
+    detection_range: float
+    seed_spacing: float | None = None  # centre to centre along an array; None: seeds touching
+
+    def __post_init__(self):
+        for name in ("seed_radius", "robot_radius", "detection_range"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"{name} must be a length of 0 m or more, not {value!r}")
+        if self.seed_spacing is not None and not (math.isfinite(self.seed_spacing) and self.seed_spacing > 0):
+            raise ValueError(f"seed_spacing must be a positive length, not {self.seed_spacing!r}")
+
+    @property
+    def spacing(self) -> float:
+        return 2 * self.seed_radius if self.seed_spacing is None else self.seed_spacing
+
+    @property
+    def reach(self) -> float:
+        """R: the robot's centre within this distance of a seed's centre finds the seed."""
+        return self.robot_radius + self.detection_range + self.seed_radius
+
+    def detection_area(self, n) -> np.ndarray:
+        """a(n) in m^2 for clusters of n seeds (0 for n = 0)."""
+        n = np.asarray(n, float)
+        area = math.pi * self.reach ** 2 + 2 * self.reach * (n - 1) * self.spacing
+        return np.where(n >= 1, area, 0.0)
+
+    def total_area(self, clusters, seeds_in_clusters) -> np.ndarray:
+        """The summed detection area of ``clusters`` clusters holding ``seeds_in_clusters`` seeds, m^2."""
+        clusters = np.asarray(clusters, float)
+        seeds = np.asarray(seeds_in_clusters, float)
+        return clusters * (math.pi * self.reach ** 2 - 2 * self.reach * self.spacing) \
+            + seeds * 2 * self.reach * self.spacing
+
+    def to_dict(self) -> dict:
+        return {"seed_radius": self.seed_radius, "robot_radius": self.robot_radius,
+                "detection_range": self.detection_range, "seed_spacing": self.spacing, "reach": self.reach}

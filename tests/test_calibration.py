@@ -1,0 +1,110 @@
+"""Micro to macro: the calibration recovers known tables and rates from a synthetic record."""
+
+import json
+
+import numpy as np
+import pytest
+
+from experiments.experiment import Experiment
+from experiments.records import ENCOUNTER_COLUMNS, OCCUPANCY_COLUMNS, write_csv, write_json
+from pfsm import Calibration, Geometry, calibrate
+
+GEOMETRY = Geometry(seed_radius=0.008, robot_radius=0.0275, detection_range=0.024)
+SURFACE = 0.64
+FOUND = {1: 3600, 2: 2800, 3: 2000, 4: 1400, 5: 800, 6: 500, 7: 6, 8: 3}  # sizes 7 and 8: too few to keep
+RATES = (0.07, 0.05)  # encounters per robot-s per relative area, without and with a seed
+LONE_RATE = 0.002
+
+
+def true_construction(n):
+    return 1 / (1.8 + 0.4 * (n - 1))
+
+
+def true_destruction(n):
+    return 0.7 if n == 1 else 1 / (2.5 + 0.5 * (n - 1))
+
+
+def synthetic_record(rng):
+    """Encounters drawn from the true tables, and an occupancy whose encounter counts follow the rates."""
+    encounters = []
+    for carrying, table, outcome in ((True, true_construction, "built"), (False, true_destruction, "took")):
+        for size, found in FOUND.items():
+            changed = rng.random(found) < table(size)
+            encounters += [(carrying, size, outcome if c else "left", 10) for c in changed]
+    occupancy, counts = [], {False: 0, True: 0}
+    for clusters, floor in ((20, 20), (15, 19), (10, 19), (6, 20), (3, 19)):
+        for carrying in (False, True):
+            seconds = 4000.0 if not carrying else 2500.0
+            occupancy.append((carrying, clusters, floor, seconds))
+            counts[carrying] += seconds * RATES[carrying] * float(GEOMETRY.total_area(clusters, floor)) / SURFACE
+    # the table encounters above stand for these expected counts: rescale the occupancy to them
+    for carrying in (False, True):
+        have = sum(FOUND.values())
+        scale = have / counts[carrying]
+        occupancy = [(c, k, f, s * scale if c == carrying else s) for c, k, f, s in occupancy]
+    carrying_seconds = sum(s for c, _, _, s in occupancy if c)
+    lone = rng.poisson(LONE_RATE * carrying_seconds)
+    encounters += [(True, 0, "built", 5)] * lone
+    return encounters, occupancy
+
+
+def test_the_calibration_recovers_the_tables_and_rates():
+    calibration = calibrate(*synthetic_record(np.random.default_rng(1)), GEOMETRY, SURFACE, min_count=10)
+    construction, destruction = calibration.construction.values(10), calibration.destruction.values(10)
+    inside = 0
+    for name, table, truth in (("construction", construction, true_construction),
+                               ("destruction", destruction, true_destruction)):
+        for size in FOUND:
+            row = calibration.counts[name][str(size)]
+            assert row["found"] == FOUND[size]
+            low, high = row["ci95"]
+            inside += low <= truth(size) <= high
+            if FOUND[size] >= 10:
+                assert row["source"] == "measured" and table[size] == pytest.approx(row["share"])
+            else:
+                assert row["source"] == "fit"
+                assert table[size] == pytest.approx(truth(size), abs=0.03)  # the fit stands in for it
+        assert abs(table[10] - truth(10)) < 0.03  # and extrapolates beyond the sizes met
+    assert inside >= 14  # of 16 intervals at 95 %
+    for measured, true in zip(calibration.encounter_rate, RATES):
+        assert measured == pytest.approx(true, rel=1e-9)  # the occupancy was scaled to match exactly
+    assert calibration.lone_drop_rate == pytest.approx(LONE_RATE, rel=0.3)
+    assert all(low <= r <= high for r, (low, high) in zip(calibration.encounter_rate, calibration.encounter_rate_ci))
+
+
+def test_a_calibration_survives_its_json():
+    calibration = calibrate(*synthetic_record(np.random.default_rng(2)), GEOMETRY, SURFACE)
+    again = Calibration.from_dict(json.loads(json.dumps(calibration.to_dict())))
+    assert np.allclose(again.construction.values(30), calibration.construction.values(30))
+    assert np.allclose(again.destruction.values(30), calibration.destruction.values(30))
+    assert again.encounter_rate == calibration.encounter_rate
+    with pytest.raises(ValueError):
+        Calibration.from_dict({"tables": {}})
+
+
+def test_too_few_encounters_is_said_plainly():
+    with pytest.raises(ValueError, match="too few encounters"):
+        calibrate([(True, 1, "built", 3), (False, 1, "took", 3)], [(False, 3, 3, 10.0), (True, 3, 3, 10.0)],
+                  GEOMETRY, SURFACE)
+
+
+def test_khepera_pfsm_calibrates_from_a_recorded_run_folder(tmp_path):
+    from experiments.cli import main
+
+    encounters, occupancy = synthetic_record(np.random.default_rng(3))
+    run = tmp_path / "run"
+    run.mkdir()
+    write_json(run / "run.json", {"simulator": "3d", "experiment": Experiment(replications=5).to_dict(),
+                                  "status": "finished", "replications_done": 5})
+    write_csv(run / "encounters.csv", ENCOUNTER_COLUMNS, [[0, 1.0, 0, c, n, o, k] for c, n, o, k in encounters])
+    write_csv(run / "occupancy.csv", OCCUPANCY_COLUMNS, [[0, c, k, f, s] for c, k, f, s in occupancy])
+    out = tmp_path / "pfsm"
+    main(["pfsm", "--calibrate-from", str(run), "--out", str(out), "--duration", "300", "--replications", "4"])
+    written = json.loads((out / "calibration.json").read_text())
+    assert written["tables"]["construction"]["by_size"]["3"]["found"] == FOUND[3]
+    assert written["encounter_rate"]["without_seed"] == pytest.approx(RATES[0])
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["simulator"] == "pfsm" and meta["status"] == "finished"
+    assert meta["model"]["encounter_rate"] == pytest.approx(list(RATES))
+    lines = (out / "timeseries.csv").read_text().splitlines()
+    assert len(lines) == 1 + 4 * 301

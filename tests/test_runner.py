@@ -1,0 +1,99 @@
+"""The runner: resuming after an interruption, isolating a failing run, and the Ray backend."""
+
+import json
+
+import pytest
+
+import experiments.runner as runner
+from experiments.cli.run import configuration
+from experiments.errors import UserError
+from experiments.experiment import Experiment
+from experiments.records import RunFolder
+
+TINY = Experiment(robots=2, seeds=5, arena=0.4, duration=8, replications=3, seed=5)
+TABLES = ("timeseries.csv", "encounters.csv", "occupancy.csv")
+
+
+def run_into(out, experiment=TINY, **options):
+    return runner.run([configuration(experiment, out)], progress=False, **options)
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory):
+    out = tmp_path_factory.mktemp("whole")
+    outcome = run_into(out, jobs=1)
+    assert outcome.ran == 3 and not outcome.failed
+    return out
+
+
+def stop_at(replication, error):
+    real = runner.execute
+
+    def execute(task, *args, **kwargs):
+        if task.replication == replication:
+            raise error
+        return real(task, *args, **kwargs)
+
+    return execute
+
+
+def test_an_interrupted_run_resumes_and_gives_the_same_files(uninterrupted, tmp_path, monkeypatch):
+    monkeypatch.setattr(runner, "execute", stop_at(1, KeyboardInterrupt()))
+    outcome = run_into(tmp_path, jobs=1)
+    assert outcome.interrupted
+    folder = RunFolder(tmp_path)
+    assert folder.done_replications() == [0]
+    assert folder.metadata()["status"] == "interrupted"
+    monkeypatch.undo()
+    outcome = run_into(tmp_path, jobs=1)
+    assert outcome.ran == 2 and outcome.skipped == 1
+    assert folder.metadata()["status"] == "finished"
+    for name in TABLES:
+        assert (tmp_path / name).read_bytes() == (uninterrupted / name).read_bytes(), name
+    again = run_into(tmp_path, jobs=1)  # nothing left to do
+    assert again.ran == 0 and again.skipped == 3
+
+
+def test_a_failing_run_is_reported_and_the_others_go_on(uninterrupted, tmp_path, monkeypatch):
+    monkeypatch.setattr(runner, "execute", stop_at(1, ValueError("the world fell apart")))
+    outcome = run_into(tmp_path, jobs=1)
+    assert len(outcome.failed) == 1
+    message = outcome.failed[0]
+    assert "replication 1" in message and "seed 5" in message and "the world fell apart" in message
+    folder = RunFolder(tmp_path)
+    assert folder.done_replications() == [0, 2]
+    meta = folder.metadata()
+    assert meta["status"] == "failed" and meta["failures"] == [message]
+    monkeypatch.undo()
+    run_into(tmp_path, jobs=1)  # the failed one runs again, and the files come out whole
+    for name in TABLES:
+        assert (tmp_path / name).read_bytes() == (uninterrupted / name).read_bytes(), name
+
+
+def test_a_folder_of_another_experiment_is_refused(uninterrupted):
+    other = Experiment(robots=2, seeds=5, arena=0.4, duration=8, replications=3, seed=6)
+    with pytest.raises(UserError, match="seed differ"):
+        run_into(uninterrupted, other)
+
+
+def test_local_processes_give_the_same_files(uninterrupted, tmp_path):
+    run_into(tmp_path, jobs=2)
+    for name in TABLES:
+        assert (tmp_path / name).read_bytes() == (uninterrupted / name).read_bytes(), name
+
+
+def test_the_ray_backend_runs_a_tiny_sweep_on_a_local_ray(uninterrupted, tmp_path):
+    pytest.importorskip("ray")
+    from experiments.cli.pfsm import run_model
+    from experiments.runner.macro import ModelSizes, pfsm_model
+
+    outcome = run_into(tmp_path / "3d", backend="ray", jobs=2)
+    assert outcome.ran == 3 and not outcome.failed
+    for name in TABLES:
+        assert (tmp_path / "3d" / name).read_bytes() == (uninterrupted / name).read_bytes(), name
+    sizes = ModelSizes(robot_radius=0.0275, seed_radius=0.008, detection_range=0.024)
+    model = pfsm_model(TINY, sizes)
+    run_model(TINY, model, tmp_path / "ray", backend="ray", jobs=2, progress=False)
+    run_model(TINY, model, tmp_path / "local", progress=False)
+    assert (tmp_path / "ray" / "timeseries.csv").read_bytes() == (tmp_path / "local" / "timeseries.csv").read_bytes()
+    assert json.loads((tmp_path / "ray" / "run.json").read_text())["backend"] == "ray"
