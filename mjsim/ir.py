@@ -184,6 +184,9 @@ class IRSensors:
         self._sensor_local_dirs = np.stack([lobe.directions for lobe in self.lobes] * n)  # (n * 8, nray, 3)
         self._sensor_weights = np.stack([lobe.weights for lobe in self.lobes] * n)  # (n * 8, nray)
         self._irradiance = np.zeros(n * N_SENSORS)
+        self._gains = self.gains.reshape(-1).copy()
+        self._no_noise = np.zeros(0)
+        self._counts = np.zeros(n * N_SENSORS, dtype=np.int64)
 
     def cast(self, frame=None) -> None:
         """Cast every sensor's rays from the world's poses in ``frame``.
@@ -209,10 +212,14 @@ class IRSensors:
     def read(self, frame=None) -> np.ndarray:
         """Counts (n_robots, 8) as the real sensors would report them in ``frame`` (see ``cast``):
         integers 0..1023."""
-        signal = self.response.counts(self.irradiance(frame), self.gains)
-        if not self.nominal:
-            signal = signal + self.rng.normal(0.0, self.params.noise_sd, size=signal.shape)
-        return np.clip(np.rint(signal), 0, MAX_COUNT).astype(int)
+        self.cast(frame)
+        raycast.irradiance(self.hit_geom, self.hit_distance, self.hit_cosine, self._sensor_weights,
+                           self._reflectance, self.response.offset_mm, self._irradiance)
+        noise = self._no_noise if self.nominal else self.rng.normal(0.0, self.params.noise_sd,
+                                                                     size=self._irradiance.shape)
+        raycast.counts(self._irradiance, self._gains, self.response.scale, self.response.threshold, noise,
+                       self._counts)
+        return self._counts.reshape(self._cams.shape).copy()
 
 
 def _ray_visible_geoms(model: mujoco.MjModel) -> np.ndarray:

@@ -57,7 +57,7 @@ class Khepera:
         finger_range = model.actuator_ctrlrange[self._fingers[0]]
         self._finger_open, self._finger_closed = float(finger_range[1]), float(finger_range[0])
         self._finger_middle = float(np.mean(finger_range))
-        self._proximity = [0] * 8
+        self._proximity = (0,) * 8
         self._speed = (0, 0)
         self.set_arm_position(self.arm_position())  # hold the arm where the world put it
         self.set_fingers(self.fingers_closed())
@@ -65,10 +65,10 @@ class Khepera:
     # Sensing -----------------------------------------------------------------------------------------
     def set_proximity(self, counts) -> None:
         """Called by the simulation at the sensing rate with this robot's 8 counts."""
-        self._proximity = np.asarray(counts, dtype=int).tolist()
+        self._proximity = tuple(counts)
 
-    def proximity(self) -> list[int]:
-        return list(self._proximity)
+    def proximity(self) -> tuple[int, ...]:
+        return self._proximity
 
     def encoders(self) -> tuple[int, int]:
         data = self._sensordata

@@ -137,7 +137,7 @@ def cast(cams, cam_xpos, cam_xmat, local_directions, sensor_robot, geoms, kind, 
     Args:
       cams: (S,) the sensors' camera ids; cam_xpos (ncam, 3) and cam_xmat (ncam, 9) are the world's.
       local_directions: (S, N, 3) unit ray directions in each sensor's camera frame.
-      sensor_robot: (S,) the robot each sensor belongs to.
+      sensor_robot: (S,) the robot each sensor belongs to; a robot's sensors are best kept together.
       geoms: (G,) ids of the geoms the rays may hit; kind, size (G, 3), rbound and owner (-1 for none)
         are theirs, in the same order.
       xpos, xmat: the world's ``data.geom_xpos`` (ngeom, 3) and ``data.geom_xmat`` (ngeom, 9).
@@ -146,65 +146,123 @@ def cast(cams, cam_xpos, cam_xmat, local_directions, sensor_robot, geoms, kind, 
       out_dirs: (S, N, 3) output: the ray directions in the world frame.
       out_geom, out_dist, out_cos: (S, N) outputs: geom id (-1 for a miss), distance (-1 for a miss) and
         the absolute cosine between the ray and the surface normal.
+
+    Two cullings that change no hit: the geoms are first kept for a run of sensors of one robot at once
+    (within ``cutoff`` of a sphere round their origins), then for each sensor only those whose bounding
+    sphere meets the cone round the sensor's axis that holds all its rays.
     """
     n_sensors, n_rays = out_geom.shape
-    near = np.empty(geoms.shape[0], dtype=np.int64)  # the geoms a sensor tries, nearest bound first
-    lower = np.empty(geoms.shape[0])  # their bounds
-    for s in range(n_sensors):
-        cam = cams[s]
-        ox, oy, oz = cam_xpos[cam, 0], cam_xpos[cam, 1], cam_xpos[cam, 2]
-        for r in range(n_rays):
-            for k in range(3):
-                out_dirs[s, r, k] = (local_directions[s, r, 0] * cam_xmat[cam, 3 * k]
-                                     + local_directions[s, r, 1] * cam_xmat[cam, 3 * k + 1]
-                                     + local_directions[s, r, 2] * cam_xmat[cam, 3 * k + 2])
-        count = 0
-        for i in range(geoms.shape[0]):
-            if owner[i] == sensor_robot[s]:
+    n_geoms = geoms.shape[0]
+    group = np.empty(n_geoms, dtype=np.int64)  # the geoms a run of sensors of one robot may see
+    near = np.empty(n_geoms, dtype=np.int64)  # the geoms a sensor tries, nearest bound first
+    lower = np.empty(n_geoms)  # their bounds
+    first = 0
+    while first < n_sensors:
+        robot = sensor_robot[first]
+        last = first
+        while last + 1 < n_sensors and sensor_robot[last + 1] == robot:
+            last += 1
+        gx = gy = gz = 0.0
+        for s in range(first, last + 1):
+            cam = cams[s]
+            gx += cam_xpos[cam, 0]
+            gy += cam_xpos[cam, 1]
+            gz += cam_xpos[cam, 2]
+        gx, gy, gz = gx / (last - first + 1), gy / (last - first + 1), gz / (last - first + 1)
+        spread = 0.0
+        for s in range(first, last + 1):
+            cam = cams[s]
+            spread = max(spread, np.sqrt((cam_xpos[cam, 0] - gx) ** 2 + (cam_xpos[cam, 1] - gy) ** 2
+                                         + (cam_xpos[cam, 2] - gz) ** 2))
+        n_group = 0
+        for i in range(n_geoms):
+            if owner[i] == robot:
                 continue
-            bound = 0.0
             if kind[i] != PLANE:
                 g = geoms[i]
-                dx, dy, dz = xpos[g, 0] - ox, xpos[g, 1] - oy, xpos[g, 2] - oz
-                reach = cutoff + rbound[i]
-                if dx * dx + dy * dy + dz * dz > reach * reach:
+                reach = cutoff + rbound[i] + spread + 1e-9
+                if (xpos[g, 0] - gx) ** 2 + (xpos[g, 1] - gy) ** 2 + (xpos[g, 2] - gz) ** 2 > reach * reach:
                     continue
-                bound = _distance_bound(kind[i], size[i, 0], size[i, 1], size[i, 2], rbound[i], dx, dy, dz, xmat[g])
-            k = count  # insertion sort: the geoms in the order of their bounds
-            while k > 0 and lower[k - 1] > bound:
-                near[k], lower[k] = near[k - 1], lower[k - 1]
-                k -= 1
-            near[k], lower[k] = i, bound
-            count += 1
-        for r in range(n_rays):
-            vx, vy, vz = out_dirs[s, r, 0], out_dirs[s, r, 1], out_dirs[s, r, 2]
-            best, best_geom, best_cos = -1.0, -1, 0.0
-            for c in range(count):
-                if best >= 0 and lower[c] > best:
-                    break  # this geom and every one after it lie beyond the nearest hit so far
-                i = near[c]
-                g = geoms[i]
-                dx, dy, dz = ox - xpos[g, 0], oy - xpos[g, 1], oz - xpos[g, 2]
-                if kind[i] != PLANE:  # the ray must pass through the bounding sphere, ahead of its origin
-                    along = -(dx * vx + dy * vy + dz * vz)
-                    miss2 = dx * dx + dy * dy + dz * dz - along * along
-                    rb = rbound[i]
-                    if miss2 > rb * rb or along < -rb or (best >= 0 and along - rb > best):
-                        continue
-                # into the geom's frame: R^T (o - pos) and R^T v
-                px = xmat[g, 0] * dx + xmat[g, 3] * dy + xmat[g, 6] * dz
-                py = xmat[g, 1] * dx + xmat[g, 4] * dy + xmat[g, 7] * dz
-                pz = xmat[g, 2] * dx + xmat[g, 5] * dy + xmat[g, 8] * dz
-                ux = xmat[g, 0] * vx + xmat[g, 3] * vy + xmat[g, 6] * vz
-                uy = xmat[g, 1] * vx + xmat[g, 4] * vy + xmat[g, 7] * vz
-                uz = xmat[g, 2] * vx + xmat[g, 5] * vy + xmat[g, 8] * vz
-                x, nx, ny, nz = _hit(kind[i], size[i, 0], size[i, 1], size[i, 2], px, py, pz, ux, uy, uz)
-                if x >= 0 and (best < 0 or x < best):
-                    best, best_geom = x, g
-                    best_cos = abs(nx * ux + ny * uy + nz * uz)
-            out_geom[s, r] = best_geom
-            out_dist[s, r] = best
-            out_cos[s, r] = best_cos
+            group[n_group] = i
+            n_group += 1
+        for s in range(first, last + 1):
+            _cast_sensor(s, cams[s], cam_xpos, cam_xmat, local_directions, group, n_group, geoms, kind, size,
+                         rbound, xpos, xmat, cutoff, near, lower, out_dirs, out_geom, out_dist, out_cos)
+        first = last + 1
+
+
+@numba.njit(cache=True, nogil=True)
+def _cast_sensor(s, cam, cam_xpos, cam_xmat, local_directions, group, n_group, geoms, kind, size, rbound, xpos,
+                 xmat, cutoff, near, lower, out_dirs, out_geom, out_dist, out_cos):
+    n_rays = out_geom.shape[1]
+    ox, oy, oz = cam_xpos[cam, 0], cam_xpos[cam, 1], cam_xpos[cam, 2]
+    cos_cone = 1.0  # the cone round the axis that holds every ray
+    for r in range(n_rays):
+        for k in range(3):
+            out_dirs[s, r, k] = (local_directions[s, r, 0] * cam_xmat[cam, 3 * k]
+                                 + local_directions[s, r, 1] * cam_xmat[cam, 3 * k + 1]
+                                 + local_directions[s, r, 2] * cam_xmat[cam, 3 * k + 2])
+        cos_cone = min(cos_cone, -local_directions[s, r, 2])
+    cos_cone = max(-1.0, cos_cone - 1e-9)
+    sin_cone = np.sqrt(max(0.0, 1.0 - cos_cone * cos_cone))
+    ax, ay, az = -cam_xmat[cam, 2], -cam_xmat[cam, 5], -cam_xmat[cam, 8]  # the camera looks along its -z
+    count = 0
+    for j in range(n_group):
+        i = group[j]
+        bound = 0.0
+        if kind[i] != PLANE:
+            g = geoms[i]
+            dx, dy, dz = xpos[g, 0] - ox, xpos[g, 1] - oy, xpos[g, 2] - oz
+            reach = cutoff + rbound[i]
+            distance2 = dx * dx + dy * dy + dz * dz
+            if distance2 > reach * reach:
+                continue
+            rb = rbound[i]
+            along = dx * ax + dy * ay + dz * az
+            if distance2 > rb * rb and along < np.sqrt(distance2) * cos_cone:
+                # the centre lies outside the cone, at phi > theta from its axis, and the origin outside the
+                # bounding sphere: the sphere meets the cone only within rb of its surface
+                across = np.sqrt(max(0.0, distance2 - along * along))
+                if along * cos_cone + across * sin_cone < 0.0:
+                    continue  # phi - theta beyond a right angle: the cone's nearest point is the origin
+                if across * cos_cone - along * sin_cone > rb + 1e-9:
+                    continue  # L sin(phi - theta), the distance to the cone's surface, beyond rb
+            bound = _distance_bound(kind[i], size[i, 0], size[i, 1], size[i, 2], rb, dx, dy, dz, xmat[g])
+        k = count  # insertion sort: the geoms in the order of their bounds
+        while k > 0 and lower[k - 1] > bound:
+            near[k], lower[k] = near[k - 1], lower[k - 1]
+            k -= 1
+        near[k], lower[k] = i, bound
+        count += 1
+    for r in range(n_rays):
+        vx, vy, vz = out_dirs[s, r, 0], out_dirs[s, r, 1], out_dirs[s, r, 2]
+        best, best_geom, best_cos = -1.0, -1, 0.0
+        for c in range(count):
+            if best >= 0 and lower[c] > best:
+                break  # this geom and every one after it lie beyond the nearest hit so far
+            i = near[c]
+            g = geoms[i]
+            dx, dy, dz = ox - xpos[g, 0], oy - xpos[g, 1], oz - xpos[g, 2]
+            if kind[i] != PLANE:  # the ray must pass through the bounding sphere, ahead of its origin
+                along = -(dx * vx + dy * vy + dz * vz)
+                miss2 = dx * dx + dy * dy + dz * dz - along * along
+                rb = rbound[i]
+                if miss2 > rb * rb or along < -rb or (best >= 0 and along - rb > best):
+                    continue
+            # into the geom's frame: R^T (o - pos) and R^T v
+            px = xmat[g, 0] * dx + xmat[g, 3] * dy + xmat[g, 6] * dz
+            py = xmat[g, 1] * dx + xmat[g, 4] * dy + xmat[g, 7] * dz
+            pz = xmat[g, 2] * dx + xmat[g, 5] * dy + xmat[g, 8] * dz
+            ux = xmat[g, 0] * vx + xmat[g, 3] * vy + xmat[g, 6] * vz
+            uy = xmat[g, 1] * vx + xmat[g, 4] * vy + xmat[g, 7] * vz
+            uz = xmat[g, 2] * vx + xmat[g, 5] * vy + xmat[g, 8] * vz
+            x, nx, ny, nz = _hit(kind[i], size[i, 0], size[i, 1], size[i, 2], px, py, pz, ux, uy, uz)
+            if x >= 0 and (best < 0 or x < best):
+                best, best_geom = x, g
+                best_cos = abs(nx * ux + ny * uy + nz * uz)
+        out_geom[s, r] = best_geom
+        out_dist[s, r] = best
+        out_cos[s, r] = best_cos
 
 
 @numba.njit(cache=True, nogil=True)
@@ -226,3 +284,17 @@ def irradiance(hit_geom, hit_dist, hit_cos, weights, reflectance, offset_mm, out
                 total += weights[s, r] * reflectance[g] * hit_cos[s, r] \
                     / max(hit_dist[s, r] * 1000.0 + offset_mm, 1.0) ** 2
         out[s] = total
+
+
+@numba.njit(cache=True, nogil=True)
+def counts(irradiances, gains, scale, threshold, noise, out):
+    """IR counts from irradiances: clip(rint(clip(scale (gain E - threshold), 0, 1023) + noise), 0, 1023).
+
+    Args:
+      irradiances, gains: (S,); noise: (S,) counts to add, or an empty array for none; out: (S,) integers.
+    """
+    for s in range(irradiances.shape[0]):
+        signal = min(max(scale * (gains[s] * irradiances[s] - threshold), 0.0), 1023.0)
+        if noise.shape[0]:
+            signal += noise[s]
+        out[s] = int(min(max(np.rint(signal), 0.0), 1023.0))

@@ -125,9 +125,8 @@ class Simulation:
                 controller.step(robot, self.time)
 
     def _hand_out_ir(self) -> None:
-        counts = self.ir.read(self.sensed)
-        for robot, c in zip(self.robots, counts):
-            robot.set_proximity(c)
+        for robot, counts in zip(self.robots, self.ir.read(self.sensed).tolist()):
+            robot.set_proximity(counts)
 
     def _step_physics(self) -> None:
         """The physics steps of one tick, MuJoCo's sensors computed on the last one only.

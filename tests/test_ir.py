@@ -99,7 +99,7 @@ def test_the_robot_never_sees_its_own_gripper(rng):
         for closed in (False, True):
             robot.set_fingers(closed)
             sim.run(1.0)
-            assert robot.proximity() == [0] * 8, (arm, closed)
+            assert list(robot.proximity()) == [0] * 8, (arm, closed)
 
 
 def test_sensing_happens_at_the_20_ms_rate(rng):
