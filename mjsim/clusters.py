@@ -47,7 +47,7 @@ def cluster_labels(xy: np.ndarray, distance: float) -> np.ndarray:
 
 def seed_centres(world) -> np.ndarray:
     """World positions (n, 3) of the seeds' centres."""
-    return world.data.geom_xpos[world.seed_geom_ids].copy()
+    return world.data.geom_xpos[world.seed_geom_ids]  # indexing with an array copies
 
 
 def seed_tilts(world) -> np.ndarray:

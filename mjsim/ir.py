@@ -212,13 +212,14 @@ class IRSensors:
     def read(self, frame=None) -> np.ndarray:
         """Counts (n_robots, 8) as the real sensors would report them in ``frame`` (see ``cast``):
         integers 0..1023."""
-        self.cast(frame)
-        raycast.irradiance(self.hit_geom, self.hit_distance, self.hit_cosine, self._sensor_weights,
-                           self._reflectance, self.response.offset_mm, self._irradiance)
+        frame = self.world.data if frame is None else frame
         noise = self._no_noise if self.nominal else self.rng.normal(0.0, self.params.noise_sd,
                                                                      size=self._irradiance.shape)
-        raycast.counts(self._irradiance, self._gains, self.response.scale, self.response.threshold, noise,
-                       self._counts)
+        raycast.read(self._sensor_cams, frame.cam_xpos, frame.cam_xmat, self._sensor_local_dirs,
+                     self._sensor_robot, *self._geom_args, frame.geom_xpos, frame.geom_xmat, MAX_RANGE,
+                     self.hit_direction, self.hit_geom, self.hit_distance, self.hit_cosine, self._sensor_weights,
+                     self._reflectance, self.response.offset_mm, self._irradiance, self._gains,
+                     self.response.scale, self.response.threshold, noise, self._counts)
         return self._counts.reshape(self._cams.shape).copy()
 
 

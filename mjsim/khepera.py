@@ -34,6 +34,8 @@ class Khepera:
         self.world = world
         self.index = index
         self._sensordata = world.data.sensordata if sensordata is None else sensordata
+        self._frozen = sensordata is not None
+        self._encoders = None
         self._ctrl = world.data.ctrl if ctrl is None else ctrl
         model, prefix = world.model, world.robot_prefixes[index]
         self.prefix = prefix
@@ -64,16 +66,21 @@ class Khepera:
 
     # Sensing -----------------------------------------------------------------------------------------
     def set_proximity(self, counts) -> None:
-        """Called by the simulation at the sensing rate with this robot's 8 counts."""
+        """Called by the simulation at the sensing rate with this robot's 8 counts: a new sensing cycle."""
         self._proximity = tuple(counts)
+        self._encoders = None
 
     def proximity(self) -> tuple[int, ...]:
         return self._proximity
 
     def encoders(self) -> tuple[int, int]:
-        data = self._sensordata
-        left, right = (self.units.wheel_angle_to_pulses(data[a]) for a in self._wheel_angles)
-        return left, right
+        if self._encoders is not None:
+            return self._encoders
+        data, to_pulses = self._sensordata, self.units.wheel_angle_to_pulses
+        counts = (to_pulses(data[self._wheel_angles[0]]), to_pulses(data[self._wheel_angles[1]]))
+        if self._frozen:  # the sensors read a copy that changes only at the next sensing cycle
+            self._encoders = counts
+        return counts
 
     def arm_position(self) -> int:
         return units.arm_angle_to_position(float(self._sensordata[self._arm_angle]))

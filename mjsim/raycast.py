@@ -298,3 +298,14 @@ def counts(irradiances, gains, scale, threshold, noise, out):
         if noise.shape[0]:
             signal += noise[s]
         out[s] = int(min(max(np.rint(signal), 0.0), 1023.0))
+
+
+@numba.njit(cache=True, nogil=True)
+def read(cams, cam_xpos, cam_xmat, local_directions, sensor_robot, geoms, kind, size, rbound, owner, xpos, xmat,
+         cutoff, out_dirs, out_geom, out_dist, out_cos, weights, reflectance, offset_mm, irradiances, gains, scale,
+         threshold, noise, out):
+    """``cast``, ``irradiance`` and ``counts`` in one call (one dispatch from Python a tick)."""
+    cast(cams, cam_xpos, cam_xmat, local_directions, sensor_robot, geoms, kind, size, rbound, owner, xpos, xmat,
+         cutoff, out_dirs, out_geom, out_dist, out_cos)
+    irradiance(out_geom, out_dist, out_cos, weights, reflectance, offset_mm, irradiances)
+    counts(irradiances, gains, scale, threshold, noise, out)

@@ -6,6 +6,7 @@ position p (0..255, 255 = down) maps to an arm angle of 0.784 degrees a step. Th
 from the compiled model, never re-typed here.
 """
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -23,7 +24,7 @@ class KheperaUnits:
 
     wheel_radius: float
 
-    @property
+    @functools.cached_property
     def pulses_per_radian(self) -> float:
         return self.wheel_radius * 1000.0 * PULSES_PER_MM
 

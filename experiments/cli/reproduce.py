@@ -60,6 +60,7 @@ def reproduce(figures: list[str], out: Path, replications: int | None = None, du
     from experiments.cli.run import check_layout, configuration
     from experiments.reproduction import claims, figures as drawing, report
     from experiments.reproduction.curves import load_curve
+    from experiments.reproduction.predictions import expected_errors, single_seed_sweep
     from experiments.reproduction.plan import load_plan
     from experiments.runner.macro import ModelSizes, describe, pfsm_model
 
@@ -128,10 +129,11 @@ def reproduce(figures: list[str], out: Path, replications: int | None = None, du
     info = describe(reference)
     info["area_1"] = info["detection_area_m2"][0]
     sweep = single_seed_sweep(plan, sizes) if "fig13" in plan.figures else None
+    expected = expected_errors(plan, sizes, calibration, curves)
     checked = claims.check_all(plan, curves)
     path = out / "report.md"
     report.write(path, plan, curves, checked, calibration.to_dict() if calibration else None, info, sweep,
-                 command, time.perf_counter() - started, files, failures, notes)
+                 expected, command, time.perf_counter() - started, files, failures, notes)
     print(f"Reproduced {', '.join(plan.figures)} in {(time.perf_counter() - started) / 60:.1f} minutes: "
           f"wrote {out}/report.md, " + ", ".join(files))
     for claim in checked:
@@ -142,26 +144,3 @@ def reproduce(figures: list[str], out: Path, replications: int | None = None, du
         raise RunsFailed(f"{len(failures)} run(s) failed (listed above and in {out}/report.md); the figures and "
                          f"report are made from the others")
     return path
-
-
-SWEEP = (0.0, 0.01, 0.02, 0.05, 0.11, 0.2)
-SWEEP_TIMES = (1200, 2400, 7200, 86400, 604800)
-
-
-def single_seed_sweep(plan, sizes) -> list[tuple[float, list[float]]]:
-    """The 7-day PFSM of figure 13's single-seed file with other single-seed probabilities."""
-    from experiments.runner.macro import duration_and_replications, pfsm_model, run_pfsm
-
-    figure = plan.figures["fig13"]
-    if not figure.pfsm_only:
-        return []
-    base = plan.experiments[figure.pfsm_only[0]]
-    rows = []
-    for value in SWEEP:
-        experiment = dataclasses.replace(base, pfsm={**base.pfsm, "single_seed": value})
-        records = run_pfsm(experiment, pfsm_model(experiment, sizes))
-        mean = np.nanmean(records.mean_cluster_size, axis=0)
-        duration, _ = duration_and_replications(experiment)
-        rows.append((value, [float(mean[int(np.argmin(np.abs(records.times - min(t, duration))))])
-                             for t in SWEEP_TIMES]))
-    return rows

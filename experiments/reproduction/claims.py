@@ -38,7 +38,7 @@ def _se(curve: Curve, t: float) -> float:
 
 
 def _t90_text(items) -> str:
-    return ", ".join(f"{label} {t:.0f} s" for label, t in items)
+    return ", ".join(f"{label} {t:.0f} s" for label, t in items).replace("1 robots", "1 robot")
 
 
 def check_all(plan: Plan, curves: dict) -> list[Claim]:

@@ -36,6 +36,7 @@ def draw(plan: Plan, figure: Figure, curves: dict[tuple[str, str], Curve], out: 
     fig, axes = plt.subplots(len(rows), 2, figsize=(12, 4.3 * len(rows)), squeeze=False)
     csv_rows = []
     per_teammate = figure.quantity == "per_teammate"
+    long_pfsm = bool(figure.pfsm_times)
     ylabel = "gain per teammate, (size - 1) / robots" if per_teammate else "mean cluster size (seeds)"
     colour = {name: f"C{i % 10}" for row in rows for i, name in enumerate(row)}  # rows' pairs alike
     for r, row in enumerate(rows):
@@ -48,6 +49,9 @@ def draw(plan: Plan, figure: Figure, curves: dict[tuple[str, str], Curve], out: 
                     curve = curve.per_teammate()
                 x, xlabel = plotting.time_axis(curve.times)
                 mean, sd = curve.mean, curve.sd
+                if long_pfsm and c == 1:  # minutes to days: a log axis, from the first record on
+                    x, xlabel, mean, sd = curve.times[1:] / 3600, "time (h, log scale)", mean[1:], sd[1:]
+                    ax.set_xscale("log")
                 label = plan.label(name, figure)
                 if model == "pfsm-single-seed":
                     label = f"{label}, single-seed clusters"
@@ -58,9 +62,11 @@ def draw(plan: Plan, figure: Figure, curves: dict[tuple[str, str], Curve], out: 
                 if curve.replications > 1:
                     ax.fill_between(x, mean - sd, mean + sd, color=line_colour, alpha=0.12, lw=0)
                 step = max(1, len(curve.times) // 600)  # the CSV keeps at most about 600 points a curve
+                full_mean, full_sd = curve.mean, curve.sd
                 for i in range(0, len(curve.times), step):
                     csv_rows.append([figure.name, letter, "pfsm" if model == "pfsm-single-seed" else model, name,
-                                     float(curve.times[i]), float(mean[i]), float(sd[i]), curve.replications])
+                                     float(curve.times[i]), float(full_mean[i]), float(full_sd[i]),
+                                     curve.replications])
                 ax.set_xlabel(xlabel)
             ax.set_ylabel(ylabel)
             ax.set_title(f"({letter}) {title}", loc="left")

@@ -14,6 +14,7 @@ from experiments.reproduction.claims import Claim
 from experiments.reproduction.curves import Curve
 from experiments.reproduction.figures import pick_times, table_at
 from experiments.reproduction.plan import MODEL_NAMES, Plan
+from experiments.reproduction.predictions import EXPECTED_REPLICATIONS, SWEEP_REPLICATIONS
 from pfsm import PAPER_CONSTRUCTION, PAPER_DESTRUCTION
 
 TABLE_MODELS = ("3d", "pfsm", "pfsm-calibrated")
@@ -52,7 +53,7 @@ def prediction_errors(plan: Plan, curves: dict) -> list[tuple[str, float, str]]:
 
 def write(path: Path, plan: Plan, curves: dict[tuple[str, str], Curve], claims: list[Claim],
           calibration: dict | None, model_info: dict, sweep: list[tuple[float, list[float]]] | None,
-          command: str, wall_time_s: float, files: list[str], failures: list[str], notes: list[str] = ()) -> None:
+          expected: list[dict], command: str, wall_time_s: float, files: list[str], failures: list[str], notes: list[str] = ()) -> None:
     lines: list[str] = []
     add = lines.append
     add("# Martinoli and Mondada's clustering experiment, reproduced")
@@ -100,7 +101,9 @@ def write(path: Path, plan: Plan, curves: dict[tuple[str, str], Curve], claims: 
         add("")
         add(f"![{figure.name}]({figure.name}.png)")
         add("")
-        add(f"Curves: [`{figure.name}.csv`]({figure.name}.csv). Mean cluster size (mean ± sd over replications):")
+        per_teammate = figure.quantity == "per_teammate"
+        what = "Gain per teammate, (mean cluster size - 1) / robots" if per_teammate else "Mean cluster size"
+        add(f"Curves: [`{figure.name}.csv`]({figure.name}.csv). {what} (mean ± sd over replications):")
         add("")
         for models, names, times in (("3d",), figure.runs, figure.times), \
                 (("pfsm", "pfsm-calibrated"), list(figure.runs) + list(figure.pfsm_only),
@@ -117,8 +120,10 @@ def write(path: Path, plan: Plan, curves: dict[tuple[str, str], Curve], claims: 
                     curve = curves.get((model, name))
                     if curve is None:
                         continue
+                    error = curve.relative_error()  # of the mean cluster size, the paper's measure
+                    if per_teammate:
+                        curve = curve.per_teammate()
                     label = plan.label(name, figure) + (", single-seed clusters" if name in figure.pfsm_only else "")
-                    error = curve.relative_error()
                     error_text = f"{error:.0%}" if math.isfinite(error) else "-"
                     add(f"| {label} (`{name}`) | {MODEL_NAMES[model]} | {curve.replications} | "
                         + " | ".join(table_at(curve, chosen)) + f" | {error_text} |")
@@ -193,15 +198,24 @@ def write(path: Path, plan: Plan, curves: dict[tuple[str, str], Curve], claims: 
                 add(f"| {row['clusters_present']} | {row['robot_seconds']:.0f} | {row['encounters']} | "
                     f"{row['observed_rate']:.4f} | {row['model_rate']:.4f} |")
         add("")
-        errors = prediction_errors(plan, curves)
-        if errors:
-            add("Largest relative error of the calibrated PFSM's mean against the 3D mean, at every minute from "
-                "5 minutes to the end (target: 20 % in the reference setting, on which it is calibrated):")
+        errors = {name: (error, at) for name, error, at in prediction_errors(plan, curves)}
+        if expected:
+            add("How well each PFSM predicts the 3D simulation: the largest relative error of its mean against "
+                "the 3D mean (5 replications) at every minute from 5 minutes to the end of the 3D runs. "
+                f"*Expected*: the PFSM's mean over {EXPECTED_REPLICATIONS} replications, its own spread gone; "
+                "*plotted*: over the replications of the figures. Target: 20 % for the calibrated PFSM in the "
+                "reference setting, on which it is calibrated; the other settings it predicts unchanged.")
             add("")
-            add("| configuration | largest error | at |")
-            add("|---|---|---|")
-            for name, error, at in errors:
-                add(f"| `{name}`{' (calibrated on)' if name == plan.calibrate_on else ''} | {error:.0%} | {at} |")
+            add("| configuration | paper's tables, expected | calibrated, expected | calibrated, plotted |")
+            add("|---|---|---|---|")
+            for row in expected:
+                cells = []
+                for key in ("paper", "calibrated"):
+                    cells.append(f"{row[key][0]:.0%} (at {row[key][1]:.0f} s)" if key in row else "-")
+                plotted = errors.get(row["name"])
+                cells.append(f"{plotted[0]:.0%} (at {plotted[1]})" if plotted else "-")
+                add(f"| `{row['name']}`{' (calibrated on)' if row['calibrated_on'] else ''} | " + " | ".join(cells)
+                    + " |")
             add("")
     following = [(n, curves.get(("pfsm", n)), curves.get(("pfsm-following", n))) for n in plan.names("pfsm-following")]
     following = [(n, a, b) for n, a, b in following if a is not None and b is not None]
@@ -222,7 +236,7 @@ def write(path: Path, plan: Plan, curves: dict[tuple[str, str], Curve], claims: 
         add("")
         add("The paper gives no value for the probability of building single-seed clusters; "
             "`fig13_long_single_seed.toml` takes 0.11 (see that file). The 7-day PFSM with other values "
-            "(mean cluster size, mean over the file's replications):")
+            f"(mean cluster size, mean over {SWEEP_REPLICATIONS} replications):")
         add("")
         add("| single-seed probability | 20 min | 40 min | 2 h | 1 day | 7 days |")
         add("|---|---|---|---|---|---|")

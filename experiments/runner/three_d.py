@@ -132,9 +132,11 @@ class EncounterLog:
         seeds = np.flatnonzero(self.holder == robot)
         return int(seeds[0]) if len(seeds) else None
 
-    def update(self, now: float, held: np.ndarray, was_held: np.ndarray, centres: np.ndarray) -> None:
-        """Called every tick with the seeds held up now and at the tick before, and their centres."""
-        if not np.array_equal(held, was_held):
+    def update(self, now: float, held: np.ndarray, was_held: np.ndarray, centres: np.ndarray,
+               changed: bool = True) -> None:
+        """Called every tick with the seeds held up now and at the tick before (``changed``: whether they
+        differ), and their centres."""
+        if changed:
             robots = self.world.robot_poses()[:, :2]
             for seed in np.flatnonzero(held & ~was_held):
                 distance = np.linalg.norm(robots - centres[seed, :2], axis=1)
@@ -145,6 +147,8 @@ class EncounterLog:
                 self.holder[seed] = -1
         controllers = self.controllers
         new = [len(c.decisions) > d for c, d in zip(controllers, self._decided)]
+        if not (self._drops or any(new) or any(self._following)):
+            return  # the common tick: nothing decided, nothing followed
         searching = [c.behaviour_name == "searching" for c in controllers]
         ending = [f is not None and (s or n) for f, s, n in zip(self._following, searching, new)]
         judged = [d for d in self._drops if searching[d[1]] or now - d[2] >= LONE_DROP_WAIT]
@@ -215,7 +219,7 @@ def run_replication(experiment: Experiment, index: int, progress: Callable[[floa
     centres = seed_centres(world)
     carried = held_up(centres)
     counts = {"pickups": 0, "drops": 0}
-    behaviours: dict[str, int] = {}
+    behaviours: collections.Counter = collections.Counter()
 
     def record(stats):
         result.rows.append([index, round(sim.time, 6), stats.mean_cluster_size, stats.n_clusters,
@@ -235,13 +239,14 @@ def run_replication(experiment: Experiment, index: int, progress: Callable[[floa
         sim.tick()
         centres = seed_centres(world)
         now = held_up(centres)
-        if not np.array_equal(now, carried):
+        changed = bool((now != carried).any())
+        if changed:
             counts["pickups"] += int(np.count_nonzero(now & ~carried))
             counts["drops"] += int(np.count_nonzero(~now & carried))
-        log.update(sim.time, now, carried, centres)
+        log.update(sim.time, now, carried, centres, changed)
         carried = now
         for c in controllers:
-            behaviours[c.behaviour_name] = behaviours.get(c.behaviour_name, 0) + 1
+            behaviours[c.behaviour_name] += 1
         last = tick == ticks
         if tick % per_row == 0 or tick % per_occupancy == 0 or last:
             stats = measure(centres, experiment.cluster_distance)
@@ -260,7 +265,7 @@ def run_replication(experiment: Experiment, index: int, progress: Callable[[floa
                         for (carrying, k, floor), seconds in sorted(occupancy.items())]
     result.wall_time_s = time.perf_counter() - started
     result.warnings = sim.warnings()
-    result.behaviours = behaviours
+    result.behaviours = dict(behaviours)
     result.decisions = {d: sum(c.decisions.count(d) for c in controllers)
                         for d in ("seed", "obstacle", "nothing", "timeout")}
     if keep_world:

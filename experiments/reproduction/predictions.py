@@ -1,0 +1,63 @@
+"""What the PFSM predicts beyond the plotted runs: its expected curves against the 3D simulation, and how the
+single-seed option moves the long run. Cheap, so run with many replications."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from experiments.runner.macro import duration_and_replications, pfsm_model, run_pfsm
+
+EXPECTED_REPLICATIONS = 1000  # replications of the PFSM for its expected curve
+SWEEP_REPLICATIONS = 100
+
+
+def expected_errors(plan, sizes, calibration, curves) -> list[dict]:
+    """How far each PFSM's expected curve (the mean of ``EXPECTED_REPLICATIONS`` replications, so that
+    the PFSM's own spread drops out) lies from the 3D mean: the largest relative error at every minute from 5
+    minutes to the end of the 3D runs, for every setting the figures hold."""
+    rows = []
+    for name in plan.names("pfsm-calibrated"):
+        three_d = curves.get(("3d", name))
+        if three_d is None:
+            continue
+        experiment = plan.experiments[name]
+        end = float(three_d.times[-1])
+        minutes = np.arange(300.0, end + 1e-9, 60.0)
+        if not len(minutes):
+            continue
+        row = {"name": name, "calibrated_on": name == plan.calibrate_on}
+        for label, model in (("paper", pfsm_model(experiment, sizes)),
+                             ("calibrated", pfsm_model(experiment, sizes, calibration) if calibration else None)):
+            if model is None:
+                continue
+            records = model.simulate(end, EXPECTED_REPLICATIONS, experiment.seed, 60.0)
+            mean = np.nanmean(records.mean_cluster_size, axis=0)
+            errors = [abs(mean[int(round(t / 60))] / three_d.at(t) - 1) for t in minutes]
+            worst = int(np.argmax(errors))
+            row[label] = (float(errors[worst]), float(minutes[worst]))
+        rows.append(row)
+    return rows
+
+
+SWEEP = (0.0, 0.01, 0.02, 0.05, 0.11, 0.2)
+SWEEP_TIMES = (1200, 2400, 7200, 86400, 604800)
+
+
+def single_seed_sweep(plan, sizes) -> list[tuple[float, list[float]]]:
+    """The 7-day PFSM of figure 13's single-seed file with other single-seed probabilities."""
+    figure = plan.figures["fig13"]
+    if not figure.pfsm_only:
+        return []
+    base = plan.experiments[figure.pfsm_only[0]]
+    rows = []
+    for value in SWEEP:
+        experiment = dataclasses.replace(base, pfsm={**base.pfsm, "single_seed": value,
+                                                     "replications": SWEEP_REPLICATIONS})
+        records = run_pfsm(experiment, pfsm_model(experiment, sizes))
+        mean = np.nanmean(records.mean_cluster_size, axis=0)
+        duration, _ = duration_and_replications(experiment)
+        rows.append((value, [float(mean[int(np.argmin(np.abs(records.times - min(t, duration))))])
+                             for t in SWEEP_TIMES]))
+    return rows
