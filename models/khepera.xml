@@ -26,8 +26,10 @@
         <!-- Wheels, skids and fingers touch the world (bit 1), never another robot nor an arena wall (bit 4):
              the raised gripper reaches over a wall as it would over a low one. Their priority makes
              their own friction count in a contact (MuJoCo otherwise takes the larger of the two). -->
-        <!-- The tyre is an O-ring: its contact is a thin line, so the collision cylinder is 0.6 mm wide
-             (a wider one scrubs when turning in place and turns 5 % slow). -->
+        <!-- The tyre is an O-ring: it touches the floor at one point, so the collision geom is an ellipsoid
+             as round as the wheel and 0.6 mm wide, which MuJoCo meets with one contact. A thin cylinder gave
+             two, 0.6 mm apart, and half the rows of the contact problem (a wider one scrubs when turning in
+             place and turns 5 % slow). Its mass and inertia are the thin cylinder's (the body's inertial). -->
         <default class="wheel_collision">
           <geom type="cylinder" contype="0" conaffinity="1" friction="1.0 0.005 0.0001" condim="3" priority="1"/>
         </default>
@@ -71,7 +73,7 @@
     <material name="band_silver" rgba="0.85 0.85 0.88 1"/>
     <material name="rubber" rgba="0.15 0.15 0.15 1"/>
     <material name="aluminium" rgba="0.70 0.72 0.75 1"/>
-    <material name="finger_pad" rgba="0.85 0.55 0.15 1"/>
+    <material name="finger_pad" rgba="0.50 0.10 0.09 1"/>
     <material name="ir_window" rgba="0.02 0.02 0.02 1"/>
     <mesh name="base_shell" file="base_shell.stl"/>
     <mesh name="turret" file="turret.stl"/>
@@ -107,14 +109,14 @@
 
       <body name="left_wheel" pos="0 0.0265 0.00765">
         <joint name="left_wheel" type="hinge" axis="0 1 0"/>
-        <geom name="left_wheel" class="wheel_collision" size="0.00765 0.0003" quat="0.7071068 0.7071068 0 0"
-          mass="0.003"/>
+        <inertial pos="0 0 0" mass="0.003" diaginertia="4.3981875e-08 8.778375e-08 4.3981875e-08"/>
+        <geom name="left_wheel" class="wheel_collision" type="ellipsoid" size="0.00765 0.0003 0.00765"/>
         <geom class="visual" mesh="wheel" material="rubber"/>
       </body>
       <body name="right_wheel" pos="0 -0.0265 0.00765">
         <joint name="right_wheel" type="hinge" axis="0 1 0"/>
-        <geom name="right_wheel" class="wheel_collision" size="0.00765 0.0003" quat="0.7071068 0.7071068 0 0"
-          mass="0.003"/>
+        <inertial pos="0 0 0" mass="0.003" diaginertia="4.3981875e-08 8.778375e-08 4.3981875e-08"/>
+        <geom name="right_wheel" class="wheel_collision" type="ellipsoid" size="0.00765 0.0003 0.00765"/>
         <geom class="visual" mesh="wheel" material="rubber"/>
       </body>
 
