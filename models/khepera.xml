@@ -26,10 +26,8 @@
         <!-- Wheels, skids and fingers touch the world (bit 1), never another robot nor an arena wall (bit 4):
              the raised gripper reaches over a wall as it would over a low one. Their priority makes
              their own friction count in a contact (MuJoCo otherwise takes the larger of the two). -->
-        <!-- The tyre is an O-ring: it touches the floor at one point, so the collision geom is an ellipsoid
-             as round as the wheel and 0.6 mm wide, which MuJoCo meets with one contact. A thin cylinder gave
-             two, 0.6 mm apart, and half the rows of the contact problem (a wider one scrubs when turning in
-             place and turns 5 % slow). Its mass and inertia are the thin cylinder's (the body's inertial). -->
+        <!-- The tyre is an O-ring: its contact is a thin line, so the collision cylinder is 0.6 mm wide
+             (a wider one scrubs when turning in place and turns 5 % slow). -->
         <default class="wheel_collision">
           <geom type="cylinder" contype="0" conaffinity="1" friction="1.0 0.005 0.0001" condim="3" priority="1"/>
         </default>
@@ -72,7 +70,7 @@
     <material name="turret_grey" rgba="0.30 0.30 0.32 1"/>
     <material name="band_silver" rgba="0.85 0.85 0.88 1"/>
     <material name="rubber" rgba="0.15 0.15 0.15 1"/>
-    <material name="aluminium" rgba="0.70 0.72 0.75 1"/>
+    <material name="anodised_blue" rgba="0.16 0.30 0.66 1"/>
     <material name="finger_pad" rgba="0.50 0.10 0.09 1"/>
     <material name="ir_window" rgba="0.02 0.02 0.02 1"/>
     <mesh name="base_shell" file="base_shell.stl"/>
@@ -109,14 +107,14 @@
 
       <body name="left_wheel" pos="0 0.0265 0.00765">
         <joint name="left_wheel" type="hinge" axis="0 1 0"/>
-        <inertial pos="0 0 0" mass="0.003" diaginertia="4.3981875e-08 8.778375e-08 4.3981875e-08"/>
-        <geom name="left_wheel" class="wheel_collision" type="ellipsoid" size="0.00765 0.0003 0.00765"/>
+        <geom name="left_wheel" class="wheel_collision" size="0.00765 0.0003" quat="0.7071068 0.7071068 0 0"
+          mass="0.003"/>
         <geom class="visual" mesh="wheel" material="rubber"/>
       </body>
       <body name="right_wheel" pos="0 -0.0265 0.00765">
         <joint name="right_wheel" type="hinge" axis="0 1 0"/>
-        <inertial pos="0 0 0" mass="0.003" diaginertia="4.3981875e-08 8.778375e-08 4.3981875e-08"/>
-        <geom name="right_wheel" class="wheel_collision" type="ellipsoid" size="0.00765 0.0003 0.00765"/>
+        <geom name="right_wheel" class="wheel_collision" size="0.00765 0.0003" quat="0.7071068 0.7071068 0 0"
+          mass="0.003"/>
         <geom class="visual" mesh="wheel" material="rubber"/>
       </body>
 
@@ -124,7 +122,7 @@
       <body name="gripper_arm" pos="0.015 0 0.045">
         <joint name="arm_lift" type="hinge" axis="0 -1 0" range="0 3.49066"/>
         <inertial pos="0.020 0 -0.012" mass="0.012" diaginertia="2e-6 2e-6 2e-6"/>
-        <geom name="arm_visual" class="visual" mesh="arm" material="aluminium"/>
+        <geom name="arm_visual" class="visual" mesh="arm" material="anodised_blue"/>
         <body name="left_finger" pos="0.030 0 -0.022">
           <joint name="left_finger" type="slide" axis="0 1 0" range="0.002 0.025"/>
           <geom name="left_finger_pad" class="finger_pad" size="0.005 0.0015 0.010" pos="0 0.0015 -0.010"
