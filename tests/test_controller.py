@@ -96,17 +96,23 @@ def test_blocked_behind_it_gives_the_seed_up_instead_of_trying_again_and_again(r
     assert warnings_of(world.data) == {}
 
 
-def test_a_wall_alongside_is_avoided_at_once(rng):
+def test_a_wall_alongside_is_avoided_at_once():
     # Heading 6 degrees towards a wall 30 mm to its left: it notices the wall with its side sensors but
     # never faces it. The controller that called that "nothing" searched on and had to notice it again.
-    world = build_world(WorldConfig(arena=0.8, robots=1, seeds=0), rng)
-    world.place_robot(0, -0.2, 0.4 - world.robot_radius - 0.030, 0.1)
-    controller = ClusteringController(np.random.default_rng(3))
-    sim = Simulation(world, rng, [controller])
-    sim.run(10.0)
-    assert controller.decisions[:1] == ["obstacle"], controller.decisions
-    assert 0.4 - world.robot_poses()[0][1] - world.robot_radius > 0.1, "it stayed by the wall"
-    assert warnings_of(world.data) == {}
+    # How far it has got from the wall after 10 s depends on the IR noise drawn (from 12 to 33 cm over
+    # twelve draws), so the claim is checked over six.
+    gaps = []
+    for draw in range(6):
+        rng = np.random.default_rng(12345 + draw)
+        world = build_world(WorldConfig(arena=0.8, robots=1, seeds=0), rng)
+        world.place_robot(0, -0.2, 0.4 - world.robot_radius - 0.030, 0.1)
+        controller = ClusteringController(np.random.default_rng(3))
+        sim = Simulation(world, rng, [controller])
+        sim.run(10.0)
+        assert controller.decisions[:1] == ["obstacle"], (draw, controller.decisions)
+        assert warnings_of(world.data) == {}
+        gaps.append(0.4 - world.robot_poses()[0][1] - world.robot_radius)
+    assert np.median(gaps) > 0.1 and min(gaps) > 0.06, f"it stayed by the wall: {np.round(gaps, 3)}"
 
 
 @pytest.mark.parametrize("bearing_deg", [55, 70])
