@@ -1,37 +1,255 @@
-"""Pictures of a 3D run from its recorded poses: the arena at the start and the end (the paper's figure 1),
-and a video."""
+"""Pictures and videos of a 3D run, re-rendered from its recorded poses without simulating again.
+
+``khepera run`` writes ``start.png`` and ``end.png`` (the plan view, the paper's figure 1 as a map) and
+``start_photo.png`` and ``end_photo.png`` (the photo view) of its first replication through ``moments``;
+``khepera render DIR`` renders any moment, view and replication, and videos. A video's frames carry the
+simulated time and the mean cluster size; each robot wears a ring coloured by what it is doing, with a
+legend, and an inset draws the mean cluster size curve as it grows. Poses are recorded every second; the
+frames between them are interpolated (``mjsim.render.interpolate_pose``).
+"""
 
 from __future__ import annotations
 
 import sys
+from dataclasses import dataclass
+from pathlib import Path
 
-from experiments.records import RunFolder
+import numpy as np
+
+from experiments.errors import UserError
+from experiments.experiment import Experiment
+from experiments.records import RunFolder, timeseries_arrays
+
+#: What a ring's colour says (RGB), and which recorded behaviours it stands for. Carrying wins over
+#: searching, avoiding and moving back: a robot carrying a seed is shown carrying.
+ACTIVITIES = (
+    ("searching", (80, 160, 255), ("searching",)),
+    ("discriminating", (255, 215, 0), ("discriminating",)),
+    ("avoiding", (170, 90, 255), ("obstacle avoidance", "avoiding deadlock")),
+    ("moving back", (0, 200, 200), ("moving back",)),
+    ("picking up", (40, 200, 60), ("picking up the seed",)),
+    ("carrying", (255, 140, 0), ()),
+    ("dropping", (230, 40, 40), ("dropping the seed",)),
+)
+CARRYING = next(i for i, (name, _, _) in enumerate(ACTIVITIES) if name == "carrying")
+SHOWN_CARRYING_IN = ("searching", "avoiding", "moving back", "discriminating")
 
 
-def start_and_end(folder: RunFolder, experiment, video: bool = False) -> list[str]:
-    """``start.png``, ``end.png`` and (``video``) ``video.mp4`` of the first finished replication; the names
-    written. Without OpenGL the records stay complete and a sentence says why there are no pictures."""
-    from experiments.runner.three_d import load_poses, replication_world
+def activity(behaviour_name: str | None, carrying: bool) -> int:
+    """The index in ``ACTIVITIES`` of what a robot is shown doing."""
+    for i, (name, _, behaviours) in enumerate(ACTIVITIES):
+        if behaviour_name in behaviours:
+            return CARRYING if carrying and name in SHOWN_CARRYING_IN else i
+    return CARRYING if carrying else 0
+
+
+@dataclass
+class RunRecord:
+    """One replication of a 3D run folder, ready to render: its world, poses and time series."""
+
+    folder: RunFolder
+    experiment: Experiment
+    replication: int
+    world: object
+    poses: object  # experiments.runner.three_d.PoseRecord
+    series_times: np.ndarray
+    mean_cluster_size: np.ndarray
+
+    @classmethod
+    def open(cls, path: Path, replication: int | None = None) -> "RunRecord":
+        """The replication (default: the first finished) of the 3D run folder ``path``.
+
+        Raises:
+          UserError: for a folder that is not a 3D run folder, or a replication it does not hold.
+        """
+        from experiments.runner.three_d import load_pose_record, replication_world
+
+        folder = RunFolder(path)
+        meta = folder.metadata()
+        if meta["simulator"] != "3d":
+            raise UserError(f"{path} is a {meta['simulator'].upper()} run, which has no poses to render; "
+                            f"give a khepera run folder")
+        done = folder.done_replications()
+        if not done:
+            raise UserError(f"{path} holds no finished replication yet")
+        if replication is None:
+            replication = done[0]
+        if replication not in done:
+            raise UserError(f"{path} holds no replication {replication}; it has {', '.join(map(str, done))}")
+        experiment = Experiment(**meta["experiment"])
+        world, _, _ = replication_world(experiment, replication)
+        poses = load_pose_record(folder, replication)
+        if poses.qpos.shape[1] != world.model.nq:
+            raise UserError(f"the poses in {path} do not fit the model as it is now; run the experiment again")
+        times, columns = timeseries_arrays(folder)
+        row = list(np.unique(folder.table("timeseries.csv")["replication"]).astype(int)).index(replication)
+        return cls(folder, experiment, replication, world, poses, times, columns["mean_cluster_size"][row])
+
+    @property
+    def duration(self) -> float:
+        return float(self.poses.times[-1])
+
+    def qpos(self, t: float) -> np.ndarray:
+        from mjsim.render import interpolate_pose
+
+        return interpolate_pose(self.world.model, self.poses.times, self.poses.qpos, t)
+
+    def mean_size(self, t: float) -> float:
+        i = int(np.clip(np.searchsorted(self.series_times, t + 1e-9, side="right") - 1, 0,
+                        len(self.series_times) - 1))
+        return float(self.mean_cluster_size[i])
+
+    def activities(self, t: float) -> list[int]:
+        i = self.poses.at(t)
+        names = self.poses.names
+        out = []
+        for r in range(self.world.n_robots):
+            code = int(self.poses.behaviour[i, r]) if self.poses.behaviour.shape[1] > r else -1
+            carrying = bool(self.poses.carrying[i, r]) if self.poses.carrying.shape[1] > r else False
+            out.append(activity(names[code] if code >= 0 else None, carrying))
+        return out
+
+
+def moments(record: RunRecord, times: list[float], views: list[str], out: Path, prefix: str = "",
+            annotate: bool = False) -> list[str]:
+    """PNG files of ``record`` at ``times`` through ``views``; returns their names."""
     from mjsim import render
 
-    done = folder.done_replications()
-    if not done:
-        return []
-    index = done[0]
-    _, poses = load_poses(folder, index)
-    world, _, _ = replication_world(experiment, index)
-    try:
-        camera = render.ArenaCamera(world)
-    except Exception as error:  # no OpenGL here
-        print(f"khepera: no pictures: offscreen rendering failed ({error}).", file=sys.stderr)
-        return []
-    written = ["start.png", "end.png"]
-    try:
-        render.save_png(folder.path / "start.png", camera.render(poses[0]))
-        render.save_png(folder.path / "end.png", camera.render(poses[-1]))
-        if video:
-            render.save_video(folder.path / "video.mp4", (camera.render(q) for q in poses), fps=30)
-            written.append("video.mp4")
-    finally:
-        camera.close()
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    for view in views:
+        camera = _open_view(record.world, view)
+        if camera is None:
+            return written
+        try:
+            for t in times:
+                image = camera.render(record.qpos(t))
+                if annotate:
+                    image = annotated(image, camera, record, t)
+                name = f"{prefix or 't' + _seconds(t)}{'' if view == 'top' else '_' + view}.png"
+                render.save_png(out / name, image)
+                written.append(name)
+        finally:
+            camera.close()
     return written
+
+
+def _seconds(t: float) -> str:
+    return f"{t:g}s".replace(".", "_")
+
+
+def _open_view(world, view: str):
+    from mjsim import render
+
+    try:
+        return render.ArenaView(world, view)
+    except Exception as error:  # no OpenGL here: the records stay complete
+        print(f"khepera: no pictures: offscreen rendering failed ({error}).", file=sys.stderr)
+        return None
+
+
+def start_and_end(folder: RunFolder, experiment: Experiment, video: bool = False) -> list[str]:
+    """``start.png``, ``end.png``, ``start_photo.png``, ``end_photo.png`` and (``video``) ``video.mp4`` of
+    the folder's first finished replication."""
+    record = RunRecord.open(folder.path)
+    written = []
+    for prefix, t in (("start", 0.0), ("end", record.duration)):
+        written += moments(record, [t], ["top", "photo"], folder.path, prefix=prefix)
+    if video and written:
+        render_video(record, folder.path / "video.mp4")
+        written.append("video.mp4")
+    return written
+
+
+def render_video(record: RunRecord, path: Path, view: str = "top", speed: float = 10.0, fps: int = 30,
+                 size: tuple[int, int] | None = (640, 640), progress: bool | None = None) -> int:
+    """A video of ``record`` at ``speed`` simulated seconds per second, annotated; returns its frames."""
+    from tqdm import tqdm
+
+    from mjsim import render
+
+    if view == "photo" and size == (640, 640):
+        size = (864, 640)  # whole macroblocks of 16 pixels
+    camera = render.ArenaView(record.world, view, size=size)
+    times = np.arange(0.0, record.duration + 1e-9, speed / fps)
+    bar = tqdm(total=len(times), unit="frame", desc=f"video {path.name}",
+               disable=not (sys.stderr.isatty() if progress is None else progress))
+
+    def frames():
+        for t in times:
+            yield annotated(camera.render(record.qpos(t)), camera, record, t)
+            bar.update(1)
+
+    try:
+        render.save_video(path, frames(), fps=fps)
+    finally:
+        bar.close()
+        camera.close()
+    return len(times)
+
+
+def annotated(image: np.ndarray, camera, record: RunRecord, t: float) -> np.ndarray:
+    """The frame ``camera`` (an ``ArenaView``) just rendered, with the time, the mean cluster size, each
+    robot's ring, the legend and the inset curve."""
+    import cv2
+
+    image = np.ascontiguousarray(image)
+    height, width = image.shape[:2]
+    scale = height / 720
+    data = camera.rendered  # the poses the image shows
+    projection = camera.camera(data=data)
+    world = record.world
+    centres = data.xpos[world.robot_body_ids].copy()
+    centres[:, 2] = 0.05
+    pixels = projection.project(centres)
+    edge = projection.project(centres + [world.robot_radius + 0.012, 0, 0])
+    for (u, v), (eu, ev), what in zip(pixels, edge, record.activities(t)):
+        radius = max(4, int(round(np.hypot(eu - u, ev - v))))
+        cv2.circle(image, (int(round(u)), int(round(v))), radius, ACTIVITIES[what][1], max(2, int(3 * scale)),
+                   cv2.LINE_AA)
+    font, thick = cv2.FONT_HERSHEY_SIMPLEX, max(1, int(round(2 * scale)))
+    _shade(image, 0, 0, int(470 * scale), int(40 * scale))
+    _shade(image, 0, int(40 * scale), int(150 * scale), int((48 + 22 * len(ACTIVITIES)) * scale))
+    size = record.mean_size(t)
+    text = f"t = {t:6.0f} s   mean cluster size {size:4.2f}" if np.isfinite(size) else f"t = {t:6.0f} s"
+    _label(image, text, (int(10 * scale), int(30 * scale)), 0.8 * scale, thick)
+    for i, (name, colour, _) in enumerate(ACTIVITIES):  # the legend
+        y = int((60 + 22 * i) * scale)
+        cv2.circle(image, (int(20 * scale), y - int(5 * scale)), int(7 * scale), colour, -1, cv2.LINE_AA)
+        _label(image, name, (int(34 * scale), y), 0.5 * scale, max(1, thick - 1))
+    _inset(image, record, t, scale)
+    return image
+
+
+def _shade(image, x0, y0, x1, y1) -> None:
+    """Darken a box of the frame, for text over it."""
+    box = image[y0:y1, x0:x1]
+    box[:] = (0.45 * box).astype(np.uint8)
+
+
+def _label(image, text, origin, size, thick) -> None:
+    import cv2
+
+    cv2.putText(image, text, origin, cv2.FONT_HERSHEY_SIMPLEX, size, (255, 255, 255), thick, cv2.LINE_AA)
+
+
+def _inset(image: np.ndarray, record: RunRecord, t: float, scale: float) -> None:
+    """The mean cluster size from 0 to ``t``, in the frame's lower right corner, on the run's full scale."""
+    import cv2
+
+    height, width = image.shape[:2]
+    w, h = int(220 * scale), int(110 * scale)
+    x0, y0 = width - w - int(10 * scale), height - h - int(10 * scale)
+    panel = image[y0:y0 + h, x0:x0 + w]
+    panel[:] = (0.35 * panel + 0.65 * 255).astype(np.uint8)
+    top = max(2.0, float(np.nanmax(record.mean_cluster_size)) * 1.1)
+    keep = record.series_times <= t
+    values = record.mean_cluster_size[keep]
+    title = int(18 * scale)  # the plot below the title
+    if keep.sum() > 1:
+        xs = x0 + record.series_times[keep] / record.duration * (w - 1)
+        ys = y0 + h - 1 - np.nan_to_num(values, nan=0.0) / top * (h - 1 - title)
+        cv2.polylines(image, [np.column_stack([xs, ys]).astype(np.int32)], False, (30, 60, 200),
+                      max(1, int(2 * scale)), cv2.LINE_AA)
+    cv2.putText(image, f"mean cluster size (0 - {top:.0f})", (x0 + 4, y0 + int(14 * scale)),
+                cv2.FONT_HERSHEY_SIMPLEX, 0.4 * scale, (20, 20, 20), 1, cv2.LINE_AA)

@@ -1,48 +1,149 @@
-"""Offscreen pictures of the arena from above (the paper's figure 1) and videos, with EGL.
+"""Offscreen pictures of the arena with EGL: the plan view and the photo view, from the world or from
+recorded poses, and videos.
 
-``MUJOCO_GL`` must be set before ``mujoco`` is first imported; the ``khepera`` command sets it to
-``egl``, which works without a display (through Mesa on machines without a GPU).
+The views are the cameras the world builder puts into the scene (``mjsim.world``): ``top_view`` straight
+down over the arena (north up, shadows off: what the vision module measures) and ``photo_view``, an oblique
+view with soft shadows, as a photographer beside the arena would take it (the paper's figure 1). They are
+named cameras of the compiled model, so ``python -m mujoco.viewer`` shows them too.
+
+``MUJOCO_GL`` must be set before ``mujoco`` is first imported; ``mjsim`` sets it to ``egl``, which works
+without a display (through Mesa on machines without a GPU).
 """
 
 from __future__ import annotations
 
+import copy
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
-TOP_VIEW_FOVY = 30.0  # degrees: a narrow lens far away, nearly an orthographic plan view
+#: view name -> (camera in the scene, default image size as (width, height))
+VIEWS = {"top": ("top_view", (960, 960)), "photo": ("photo_view", (1280, 960))}
 
 
-class ArenaCamera:
-    """Renders a world from straight above, framing the whole arena."""
+@dataclass(frozen=True)
+class PinholeCamera:
+    """A camera's projection: ``rotation`` has the camera's axes in the world as columns (it looks along
+    its -z, x to the image's right, y up); images are ``width`` x ``height`` pixels, row 0 at the top."""
 
-    def __init__(self, world, size: int = 800):
-        size = min(size, world.model.vis.global_.offwidth, world.model.vis.global_.offheight)
-        self.world = world
-        self.renderer = mujoco.Renderer(world.model, size, size)
-        self.camera = mujoco.MjvCamera()
-        self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
-        self.camera.lookat[:] = [0.0, 0.0, 0.0]
-        self.camera.elevation = -90.0
-        self.camera.azimuth = 90.0
-        half = world.half_side + 0.03
-        self.camera.distance = half / math.tan(math.radians(TOP_VIEW_FOVY / 2)) + 0.05
-        world.model.vis.global_.fovy = TOP_VIEW_FOVY
+    position: np.ndarray
+    rotation: np.ndarray
+    fovy_deg: float
+    width: int
+    height: int
+
+    @property
+    def focal(self) -> float:
+        """Focal length in pixels."""
+        return self.height / 2 / math.tan(math.radians(self.fovy_deg) / 2)
+
+    def project(self, points: np.ndarray) -> np.ndarray:
+        """Pixel coordinates (n, 2) as (column, row) of world points (n, 3)."""
+        local = (np.asarray(points, float) - self.position) @ self.rotation
+        depth = -local[:, 2]
+        return np.column_stack([self.width / 2 + self.focal * local[:, 0] / depth,
+                                self.height / 2 - self.focal * local[:, 1] / depth])
+
+    def to_plane(self, pixels: np.ndarray, z: float | np.ndarray = 0.0) -> np.ndarray:
+        """The world points (n, 3) on the horizontal plane(s) at height ``z`` that pixels (n, 2) show."""
+        pixels = np.asarray(pixels, float).reshape(-1, 2)
+        rays = np.column_stack([(pixels[:, 0] - self.width / 2) / self.focal,
+                                -(pixels[:, 1] - self.height / 2) / self.focal, -np.ones(len(pixels))])
+        directions = rays @ self.rotation.T
+        along = (np.asarray(z, float) - self.position[2]) / directions[:, 2]
+        return self.position + along[:, None] * directions
+
+    @classmethod
+    def of(cls, model: mujoco.MjModel, data: mujoco.MjData, camera: int, width: int, height: int) -> "PinholeCamera":
+        return cls(position=data.cam_xpos[camera].copy(), rotation=data.cam_xmat[camera].reshape(3, 3).copy(),
+                   fovy_deg=float(model.cam_fovy[camera]), width=width, height=height)
+
+
+class ArenaView:
+    """Renders a world through one of its views (``VIEWS``).
+
+    Args:
+      world: the built world.
+      view: "top" or "photo".
+      size: (width, height) in pixels; by default the view's, within the model's offscreen buffer.
+    """
+
+    def __init__(self, world, view: str = "top", size: tuple[int, int] | None = None):
+        if view not in VIEWS:
+            raise ValueError(f"unknown view {view!r}; choose one of {', '.join(VIEWS)}")
+        name, default = VIEWS[view]
+        model = world.model
+        width, height = size or default
+        scale = min(1.0, model.vis.global_.offwidth / width, model.vis.global_.offheight / height)
+        self.width, self.height = int(width * scale), int(height * scale)
+        self.world, self.view = world, view
+        self.camera_id = model.camera(name).id
+        self.renderer = mujoco.Renderer(model, self.height, self.width)
+        self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = view == "photo"
+        self.option = mujoco.MjvOption()
+        self.option.flags[mujoco.mjtVisFlag.mjVIS_RANGEFINDER] = False  # the barrier's ray is no part of a picture
+        self._data = mujoco.MjData(model)
+
+    def pose(self, qpos: np.ndarray | None = None) -> mujoco.MjData:
+        """The world's data now, or a data with the positions ``qpos`` (from a record) put in."""
+        if qpos is None:
+            return self.world.data
+        self._data.qpos[:] = qpos
+        mujoco.mj_kinematics(self.world.model, self._data)
+        mujoco.mj_camlight(self.world.model, self._data)
+        return self._data
 
     def render(self, qpos: np.ndarray | None = None) -> np.ndarray:
-        """An RGB image of the world now, or with the positions ``qpos`` (from a record) put in."""
-        data = self.world.data
-        if qpos is not None:
-            data = mujoco.MjData(self.world.model)
-            data.qpos[:] = qpos
-            mujoco.mj_kinematics(self.world.model, data)
-        self.renderer.update_scene(data, self.camera)
+        """An RGB image (height, width, 3) of the world now, or with the positions ``qpos``; the data it
+        shows stays in ``rendered``."""
+        data = self.pose(qpos)
+        self.rendered = data
+        self.renderer.update_scene(data, self.camera_id, scene_option=self.option)
+        self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = self.view == "photo"
         return self.renderer.render()
+
+    def camera(self, qpos: np.ndarray | None = None, data: mujoco.MjData | None = None) -> PinholeCamera:
+        """The view's projection with the positions ``qpos``, or as in ``data`` (say, ``rendered``)."""
+        data = self.pose(qpos) if data is None else data
+        return PinholeCamera.of(self.world.model, data, self.camera_id, self.width, self.height)
+
+    def segmentation(self, qpos: np.ndarray | None = None, hide_groups: tuple[int, ...] = ()) -> np.ndarray:
+        """The geom id seen at each pixel (height, width), -1 for none; geoms of ``hide_groups`` left out."""
+        data = self.pose(qpos)
+        option = copy.copy(self.option)
+        for group in hide_groups:
+            option.geomgroup[group] = 0
+        self.renderer.enable_segmentation_rendering()
+        try:
+            self.renderer.update_scene(data, self.camera_id, scene_option=option)
+            ids = self.renderer.render()
+        finally:
+            self.renderer.disable_segmentation_rendering()
+        return np.where(ids[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM), ids[..., 0], -1)
 
     def close(self) -> None:
         self.renderer.close()
+
+
+def interpolate_pose(model: mujoco.MjModel, times: np.ndarray, poses: np.ndarray, t: float) -> np.ndarray:
+    """The positions at time ``t`` between two recorded poses: linear for positions and joint angles, the
+    normalised linear blend for the free joints' quaternions (recorded a second apart, they turn little)."""
+    i = int(np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 1))
+    if i == len(times) - 1 or t <= times[i]:
+        return poses[i].copy()
+    w = (t - times[i]) / (times[i + 1] - times[i])
+    qpos = (1 - w) * poses[i] + w * poses[i + 1]
+    for joint in np.flatnonzero(model.jnt_type == mujoco.mjtJoint.mjJNT_FREE):
+        adr = model.jnt_qposadr[joint] + 3
+        a, b = poses[i, adr:adr + 4], poses[i + 1, adr:adr + 4]
+        if a @ b < 0:
+            b = -b
+        quat = (1 - w) * a + w * b
+        qpos[adr:adr + 4] = quat / np.linalg.norm(quat)
+    return qpos
 
 
 def save_png(path: Path, image: np.ndarray) -> None:
@@ -52,9 +153,10 @@ def save_png(path: Path, image: np.ndarray) -> None:
 
 
 def save_video(path: Path, frames, fps: int = 30) -> None:
-    """Write RGB frames to an MP4 (H.264 through imageio's ffmpeg)."""
+    """Write RGB frames to an MP4 (H.264 through imageio's ffmpeg, its fast preset)."""
     import imageio.v2 as imageio
 
-    with imageio.get_writer(path, fps=fps, codec="libx264", quality=7, macro_block_size=16) as writer:
+    with imageio.get_writer(path, fps=fps, codec="libx264", quality=7, macro_block_size=16,
+                            ffmpeg_params=["-preset", "veryfast"]) as writer:
         for frame in frames:
             writer.append_data(frame)

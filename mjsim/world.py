@@ -138,8 +138,15 @@ def _robot_spec() -> mujoco.MjSpec:
 def _add_arena(spec: mujoco.MjSpec, side: float) -> None:
     world = spec.worldbody
     span = side / 2 + WALL_THICKNESS
-    world.add_light(pos=[0, 0, 2.0], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
-                    diffuse=[0.7, 0.7, 0.7], castshadow=False)
+    # Lights: one from straight above for the plan view, and a key light low from the west, whose soft shadows
+    # fall across the photo view (the plan view leaves shadows off).
+    world.add_light(name="overhead_light", pos=[0, 0, 2.0], dir=[0, 0, -1],
+                    type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, diffuse=[0.32, 0.32, 0.32], castshadow=False)
+    key = np.array([0.85, -0.25, -1.0])  # from the west, a little north: shadows fall east, across the view
+    world.add_light(name="key_light", pos=list(-key * 2.0), dir=list(key / np.linalg.norm(key)),
+                    type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, diffuse=[0.5, 0.48, 0.45],
+                    specular=[0.15, 0.15, 0.15], castshadow=True, bulbradius=0.05)
+    _add_cameras(world, side)
     spec.add_texture(name="floor", type=mujoco.mjtTexture.mjTEXTURE_2D,
                      builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, rgb1=[0.56, 0.56, 0.53],
                      rgb2=[0.52, 0.52, 0.49], width=256, height=256)
@@ -147,6 +154,14 @@ def _add_arena(spec: mujoco.MjSpec, side: float) -> None:
     floor_material.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "floor"
     world.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[span, span, 0.05],
                    material="floor")
+    # What the photo view sees around the arena: a table top and a room. Visual only (group 2: neither
+    # contacts nor the IR rays see it).
+    spec.add_texture(name="room", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
+                     builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT, rgb1=[0.93, 0.93, 0.94],
+                     rgb2=[0.55, 0.57, 0.6], width=256, height=256)
+    spec.add_material(name="table", rgba=[0.42, 0.33, 0.25, 1], specular=0.1, shininess=0.2)
+    world.add_geom(name="table", type=mujoco.mjtGeom.mjGEOM_BOX, size=[3 * side, 3 * side, 0.01],
+                   pos=[0, 0, -0.0105], material="table", contype=0, conaffinity=0, group=2)
     half = side / 2 + WALL_THICKNESS / 2
     long = side / 2 + WALL_THICKNESS
     for name, pos, size in (
@@ -157,6 +172,39 @@ def _add_arena(spec: mujoco.MjSpec, side: float) -> None:
     ):
         world.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, pos=pos, size=size,
                        rgba=[0.93, 0.93, 0.91, 1], contype=WALL_CONTACT_BITS, conaffinity=WALL_CONTACT_BITS)
+
+
+TOP_VIEW_FOVY = 12.0  # degrees: a narrow lens far away, nearly a map: an 8 cm wall hides 5 mm of floor
+PHOTO_VIEW_FOVY = 38.0
+PHOTO_VIEW_ELEVATION = 42.0  # degrees above the floor
+PHOTO_VIEW_AZIMUTH = -112.0  # degrees from east: standing south of the arena, a little to the west
+PHOTO_VIEW_DISTANCE = 1.75  # arena sides from the lens to the arena's centre
+
+
+def _add_cameras(world, side: float) -> None:
+    """``top_view``, straight down over the arena's centre, north up, framing the whole arena and its
+    walls; ``photo_view``, the oblique view of a photographer standing beside the arena (the paper's
+    figure 1)."""
+    half = side / 2 + WALL_THICKNESS + 0.02
+    height = half / math.tan(math.radians(TOP_VIEW_FOVY / 2)) + WALL_HEIGHT
+    world.add_camera(name="top_view", pos=[0, 0, height], quat=[1, 0, 0, 0], fovy=TOP_VIEW_FOVY)
+    target = np.array([0.0, 0.0, 0.0])
+    elevation, azimuth = math.radians(PHOTO_VIEW_ELEVATION), math.radians(PHOTO_VIEW_AZIMUTH)
+    distance = PHOTO_VIEW_DISTANCE * side  # the arena fills the frame's width
+    eye = target + distance * np.array([math.cos(elevation) * math.cos(azimuth),
+                                        math.cos(elevation) * math.sin(azimuth), math.sin(elevation)])
+    world.add_camera(name="photo_view", pos=list(eye), quat=_look_at(eye, target), fovy=PHOTO_VIEW_FOVY)
+
+
+def _look_at(eye: np.ndarray, target: np.ndarray) -> list[float]:
+    """The quaternion of a camera at ``eye`` looking at ``target`` with the world's z up in its image."""
+    back = (eye - target) / np.linalg.norm(eye - target)  # a camera looks along its -z
+    right = np.cross([0.0, 0.0, 1.0], back)
+    right /= np.linalg.norm(right)
+    up = np.cross(back, right)
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, np.column_stack([right, up, back]).reshape(-1))
+    return list(quat)
 
 
 class _Placer:
@@ -214,10 +262,11 @@ def build_world(config: WorldConfig, rng: np.random.Generator | None = None) -> 
     spec.option.enableflags |= mujoco.mjtEnableBit.mjENBL_SLEEP
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 1280
-    spec.visual.quality.shadowsize = 0
+    spec.visual.quality.shadowsize = 1024  # the photo view's soft shadows; the plan view turns them off
     spec.visual.quality.offsamples = 0
-    spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
-    spec.visual.headlight.diffuse = [0.5, 0.5, 0.5]
+    spec.visual.headlight.ambient = [0.25, 0.25, 0.25]
+    spec.visual.headlight.diffuse = [0.15, 0.15, 0.15]
+    spec.visual.headlight.specular = [0.0, 0.0, 0.0]
     spec.stat.extent = config.arena
     spec.stat.center = [0, 0, 0]
     _add_arena(spec, config.arena)

@@ -41,9 +41,12 @@ def assert_one_sentence(result):
     ["reproduce", "fig8"],
     ["reproduce"],
     ["reproduce", "all", "--replications", "0"],
+    ["render", "no_such_folder"],
+    ["measure", "no_such_folder", "--from-images"],
+    ["measure", "no_such_folder"],
 ])
 def test_bad_command_lines(args, tmp_path):
-    out = ["--out", str(tmp_path)] if args[0] in ("run", "calibrate", "pfsm", "reproduce") else []
+    out = ["--out", str(tmp_path)] if args[0] in ("run", "calibrate", "pfsm", "reproduce", "render", "measure") else []
     assert_one_sentence(khepera(*args, *out))
 
 
@@ -130,3 +133,29 @@ def test_a_run_without_seeds_says_so_instead_of_a_mean(tmp_path):
     result = khepera("run", "--seeds", "0", "--duration", "2", "--out", str(tmp_path))
     assert result.returncode == 0, result.stderr
     assert "mean cluster size at the end: none, no seed on the floor" in result.stdout
+
+
+def test_render_and_measure_a_finished_run_and_refuse_what_is_not_one(tmp_path):
+    run = tmp_path / "run"
+    assert khepera("run", "--robots", "2", "--seeds", "5", "--duration", "6", "--out", str(run)).returncode == 0
+    for name in ("start.png", "end.png", "start_photo.png", "end_photo.png"):
+        assert (run / name).stat().st_size > 10000, name
+    result = khepera("render", str(run), "--time", "0", "3.5", "--view", "photo")
+    assert result.returncode == 0, result.stderr
+    assert (run / "render" / "t3_5s_photo.png").stat().st_size > 10000
+    result = khepera("render", str(run), "--video", "--speed", "2", "--fps", "10", "--out", str(tmp_path / "video"))
+    assert result.returncode == 0, result.stderr
+    assert (tmp_path / "video" / "video_r0.mp4").stat().st_size > 10000
+    assert_one_sentence(khepera("render", str(run), "--time", "60"))  # beyond the run
+    assert_one_sentence(khepera("render", str(run), "--replication", "4"))
+    result = khepera("measure", str(run), "--from-images", "--every", "2")
+    assert result.returncode == 0, result.stderr
+    lines = (run / "timeseries_vision.csv").read_text().splitlines()
+    assert lines[0] == ("replication,time_s,seeds_seen,clusters_seen,mean_cluster_size_seen,seeds_on_floor,"
+                        "seeds_hidden,mean_cluster_size")
+    assert len(lines) == 1 + 4
+    assert (run / "vision.png").stat().st_size > 1000
+    pfsm = tmp_path / "pfsm"
+    assert khepera("pfsm", "--duration", "10", "--out", str(pfsm)).returncode == 0
+    assert_one_sentence(khepera("render", str(pfsm)))
+    assert_one_sentence(khepera("measure", str(pfsm), "--from-images"))

@@ -48,8 +48,14 @@ def test_the_records_are_complete(short_run):
     assert meta["wall_time_s"] > 0
     assert meta["versions"]["mujoco"]
     assert meta["experiment"]["robots"] == 3
-    for name in ("mean_cluster_size.png", "start.png", "end.png", "replications/0/poses.npz"):
+    for name in ("mean_cluster_size.png", "start.png", "end.png", "start_photo.png", "end_photo.png",
+                 "replications/0/poses.npz"):
         assert (out / name).stat().st_size > 1000, name
+    with np.load(out / "replications/0/poses.npz") as poses:
+        assert poses["behaviour"].shape == (301, 3) and poses["carrying"].shape == (301, 3)
+        names = list(poses["behaviour_names"])
+        assert names[poses["behaviour"][0, 0]] == "searching"
+        assert poses["carrying"].any(), "no robot carried a seed in 5 minutes"
     last = [float(v) for v in lines[-1].split(",")]
     assert last[6] >= 1, "no seed was picked up in 5 minutes"
 

@@ -55,12 +55,14 @@ def build_parser() -> argparse.ArgumentParser:
         "A MuJoCo Khepera I with its Gripper turret, and Martinoli and Mondada's seed-clustering "
         "experiment re-run in 3D contact dynamics and in the paper's probabilistic model (PFSM)."))
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser,
-                                     metavar="{run,pfsm,reproduce,calibrate}")
-    from experiments.cli import calibrate, pfsm, reproduce, run
+                                     metavar="{run,pfsm,reproduce,render,measure,calibrate}")
+    from experiments.cli import calibrate, measure, pfsm, render, reproduce, run
 
     run.add_parser(commands)
     pfsm.add_parser(commands)
     reproduce.add_parser(commands)
+    render.add_parser(commands)
+    measure.add_parser(commands)
     calibrate.add_parser(commands, _Parser)
     return parser
 

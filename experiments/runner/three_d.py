@@ -47,6 +47,9 @@ FRONT = 0.045  # m ahead of the robot's centre: its front (27.5 mm) and the gap 
 HOLD_REACH = 0.1  # m: a seed held up this close to a robot is that robot's
 LONE_DROP_WAIT = 10.0  # s: a dropped seed is judged alone at the latest this long after it came down
 OCCUPANCY_PERIOD = 1.0  # s
+#: What the poses record of each robot's behaviour (``ClusteringController.behaviour_name``), by index.
+BEHAVIOURS = ("searching", "discriminating", "obstacle avoidance", "moving back", "picking up the seed",
+              "dropping the seed", "avoiding deadlock")
 
 
 @dataclass
@@ -57,6 +60,8 @@ class Replication:
     occupancy: list[list] = field(default_factory=list)
     pose_times: list[float] = field(default_factory=list)
     poses: list[np.ndarray] = field(default_factory=list)
+    pose_behaviours: list[list[int]] = field(default_factory=list)  # index in BEHAVIOURS per robot, -1 other
+    pose_carrying: list[list[bool]] = field(default_factory=list)  # whether each robot holds a seed
     wall_time_s: float = 0.0
     warnings: dict = field(default_factory=dict)
     behaviours: dict = field(default_factory=dict)  # control steps spent in each behaviour
@@ -228,6 +233,9 @@ def run_replication(experiment: Experiment, index: int, progress: Callable[[floa
     def record_pose():
         result.pose_times.append(round(sim.time, 6))
         result.poses.append(world.data.qpos.copy())
+        result.pose_behaviours.append([BEHAVIOURS.index(c.behaviour_name) if c.behaviour_name in BEHAVIOURS else -1
+                                       for c in controllers])
+        result.pose_carrying.append([log.holds(r) is not None for r in range(len(controllers))])
 
     record(measure(centres, experiment.cluster_distance))
     record_pose()
@@ -281,7 +289,9 @@ def save_replication(folder: RunFolder, experiment: Experiment, rep: Replication
     write_csv(path / "encounters.csv", ENCOUNTER_COLUMNS, rep.encounters)
     write_csv(path / "occupancy.csv", OCCUPANCY_COLUMNS, rep.occupancy)
     tmp = path / "poses.tmp.npz"
-    np.savez_compressed(tmp, time_s=np.array(rep.pose_times), qpos=np.array(rep.poses))
+    np.savez_compressed(tmp, time_s=np.array(rep.pose_times), qpos=np.array(rep.poses),
+                        behaviour=np.array(rep.pose_behaviours, dtype=np.int8),
+                        carrying=np.array(rep.pose_carrying, dtype=bool), behaviour_names=np.array(BEHAVIOURS))
     tmp.replace(path / "poses.npz")
     write_json(path / DONE_MARKER, {"experiment": experiment.to_dict(), **rep.summary()})
 
@@ -290,3 +300,30 @@ def load_poses(folder: RunFolder, index: int) -> tuple[np.ndarray, np.ndarray]:
     """(times, qpos) recorded for replication ``index``."""
     with np.load(folder.replication_dir(index) / "poses.npz") as poses:
         return poses["time_s"], poses["qpos"]
+
+
+@dataclass(frozen=True)
+class PoseRecord:
+    """A replication's recorded poses: ``times`` (n,), ``qpos`` (n, nq), and per robot ``behaviour``
+    (n, robots: index in ``names``, -1 for another) and ``carrying`` (n, robots)."""
+
+    times: np.ndarray
+    qpos: np.ndarray
+    behaviour: np.ndarray
+    carrying: np.ndarray
+    names: tuple[str, ...]
+
+    def at(self, t: float) -> int:
+        """The index of the last record at or before ``t``."""
+        return int(np.clip(np.searchsorted(self.times, t + 1e-9, side="right") - 1, 0, len(self.times) - 1))
+
+
+def load_pose_record(folder: RunFolder, index: int) -> PoseRecord:
+    """Everything ``poses.npz`` holds for replication ``index`` (a record without behaviours, written
+    before they were recorded, reads as robots doing nothing known)."""
+    with np.load(folder.replication_dir(index) / "poses.npz") as poses:
+        times, qpos = poses["time_s"], poses["qpos"]
+        if "behaviour" in poses:
+            return PoseRecord(times, qpos, poses["behaviour"], poses["carrying"],
+                              tuple(str(n) for n in poses["behaviour_names"]))
+    return PoseRecord(times, qpos, np.full((len(times), 0), -1), np.zeros((len(times), 0), bool), BEHAVIOURS)

@@ -1,0 +1,53 @@
+"""``khepera measure DIR --from-images``: clusters measured from rendered plan views, beside the ground truth."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from experiments.errors import UserError
+
+
+def add_parser(commands) -> None:
+    measure = commands.add_parser(
+        "measure", help="measure the clusters of a 3D run from pictures, as an experimenter with a camera would",
+        description="Render the plan view of a khepera run folder's recorded moments, find the seeds in the "
+                    "pictures (mjsim.vision), apply the cluster rule, and write timeseries_vision.csv and "
+                    "vision.png beside the ground truth.")
+    measure.add_argument("folder", type=Path, help="a khepera run output folder")
+    measure.add_argument("--from-images", action="store_true", dest="from_images", required=True,
+                         help="measure from rendered pictures (the only way, for now)")
+    measure.add_argument("--every", type=_positive, default=10.0, help="simulated seconds between moments (default 10)")
+    measure.add_argument("--out", type=Path, default=None, help="output folder (default: DIR)")
+    measure.set_defaults(handler=handle)
+
+
+def _positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a number")
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"{value:g} must be positive")
+    return value
+
+
+def handle(args) -> None:
+    from experiments.pictures import RunRecord
+    from experiments.studies.vision_check import measure_run, write
+
+    RunRecord.open(args.folder)  # a 3D run folder with a finished replication, or one sentence why not
+    out = args.out or args.folder
+    out.mkdir(parents=True, exist_ok=True)
+    started = time.perf_counter()
+    moments = measure_run(args.folder, every=args.every)
+    if not moments:
+        raise UserError(f"{args.folder} has no moment to measure")
+    summary = write(out, moments)
+    print(f"Measured {summary['moments']} moments from pictures in {time.perf_counter() - started:.1f} s:")
+    print(f"  seeds counted right (on the floor and not hidden) in {summary['count_right']:.1%} of moments; "
+          f"mean cluster size within 5 % of the ground truth in {summary['size_within_5_percent']:.1%}")
+    print(f"  seeds hidden from the camera (under a robot's arm, in its fingers' grasp) in "
+          f"{summary['moments_with_hidden_seeds']:.1%} of moments, {summary['hidden_seeds_per_moment']:.2f} a moment")
+    print(f"  wrote {out}/timeseries_vision.csv, vision.png")

@@ -1,0 +1,163 @@
+"""Clusters measured from pictures against the ground truth: ``khepera measure DIR --from-images``.
+
+For every recorded moment (every ``every`` seconds) of a 3D run folder's replications, this renders the plan
+view from the recorded poses, measures it with ``mjsim.vision`` and sets it beside the ground truth of the
+same moment:
+
+- ``seeds_on_floor``: the seeds not held up (``mjsim.clusters``);
+- ``seeds_hidden``: those of them a camera above cannot make out: less than ``VISIBLE`` of the seed shows in
+  the picture (the renderer's segmentation as it is, and without the robots and the carried seeds), or it touches a gripper in
+  the picture (the arm's or the fingers' pixels within ``TOUCH_PX`` of its own): in the fingers' grasp, or
+  under the arm, where a picture cannot tell it from a seed held up;
+- ``mean_cluster_size``: the ground truth's, from ``timeseries.csv``.
+
+The vision finds a seed "seen"; it is right at a moment when it sees as many seeds as lie on the floor and
+are not hidden.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from experiments.records import RunFolder, write_csv
+
+COLUMNS = ["replication", "time_s", "seeds_seen", "clusters_seen", "mean_cluster_size_seen", "seeds_on_floor",
+           "seeds_hidden", "mean_cluster_size"]
+VISIBLE = 0.5  # of a seed's pixels with no robot in the way
+SIZE = (1280, 1280)  # the plan view's pixels: 1.6 px a mm over the 80 cm arena
+
+
+@dataclass
+class Moment:
+    replication: int
+    time_s: float
+    seeds_seen: int
+    clusters_seen: int
+    mean_cluster_size_seen: float
+    seeds_on_floor: int
+    seeds_hidden: int
+    mean_cluster_size: float
+
+    def row(self) -> list:
+        return [self.replication, self.time_s, self.seeds_seen, self.clusters_seen, self.mean_cluster_size_seen,
+                self.seeds_on_floor, self.seeds_hidden, self.mean_cluster_size]
+
+    @property
+    def count_right(self) -> bool:
+        return self.seeds_seen == self.seeds_on_floor - self.seeds_hidden
+
+    @property
+    def size_error(self) -> float:
+        if not (math.isfinite(self.mean_cluster_size) and math.isfinite(self.mean_cluster_size_seen)):
+            return float("nan")
+        return abs(self.mean_cluster_size_seen / self.mean_cluster_size - 1)
+
+
+def part_geoms(world, bodies: tuple[str, ...]) -> np.ndarray:
+    """The ids of the geoms of every robot's ``bodies`` (say, its fingers)."""
+    model = world.model
+    ids = {model.body(p + name).id for p in world.robot_prefixes for name in bodies}
+    return np.array([g for g in range(model.ngeom) if int(model.geom_bodyid[g]) in ids], dtype=int)
+
+
+def hidden_seeds(view, world, qpos, floor: np.ndarray) -> int:
+    """How many of the seeds on the floor (mask ``floor``) a camera above cannot make out (module docstring)."""
+    import cv2
+
+    from mjsim.vision import TOUCH_PX
+
+    seen = view.segmentation(qpos)
+    # each seed as it would show with no robot (their meshes are group 2) and no carried seed in the way
+    away = qpos.copy()
+    model = world.model
+    for i in np.flatnonzero(~floor):
+        adr = model.jnt_qposadr[model.body_jntadr[world.seed_body_ids[i]]]
+        away[adr + 2] = -1.0  # a metre under the floor
+    alone = view.segmentation(away, hide_groups=(2,))
+    gripper = part_geoms(world, ("gripper_arm", "left_finger", "right_finger"))
+    near_gripper = cv2.dilate(np.isin(seen, gripper).astype(np.uint8), np.ones((3, 3), np.uint8),
+                              iterations=TOUCH_PX) > 0
+    size = world.model.ngeom + 1
+    visible = np.bincount(seen.ravel() + 1, minlength=size)[1:]
+    unhidden = np.bincount(alone.ravel() + 1, minlength=size)[1:]
+    touching = np.bincount(seen[near_gripper] + 1, minlength=size)[1:]
+    ids = world.seed_geom_ids[floor]
+    return int(np.count_nonzero((unhidden[ids] == 0) | (visible[ids] < VISIBLE * unhidden[ids])
+                                | (touching[ids] >= 3)))
+
+
+def measure_run(path: Path, every: float = 10.0, progress: bool | None = None) -> list[Moment]:
+    """Every replication of the run folder at ``path``, every ``every`` seconds."""
+    from tqdm import tqdm
+
+    from experiments.pictures import RunRecord
+    from mjsim import render, vision
+    from mjsim.clusters import held_up
+
+    folder = RunFolder(path)
+    first = RunRecord.open(path)
+    moments: list[Moment] = []
+    replications = folder.done_replications()
+    times = np.arange(0.0, first.duration + 1e-9, every)
+    bar = tqdm(total=len(replications) * len(times), unit="moment", desc="measuring",
+               disable=not (sys.stderr.isatty() if progress is None else progress))
+    try:
+        for replication in replications:
+            record = RunRecord.open(path, replication)
+            world = record.world
+            view = render.ArenaView(world, "top", size=SIZE)
+            try:
+                for t in times:
+                    qpos = record.qpos(t)
+                    seen = vision.measure(view.render(qpos), view.camera(qpos), world.half_side,
+                                          record.experiment.cluster_distance, world.seed_radius)
+                    centres = view.pose(qpos).geom_xpos[world.seed_geom_ids].copy()
+                    floor = ~held_up(centres)
+                    moments.append(Moment(replication, float(t), len(seen.seeds), seen.n_clusters,
+                                          seen.mean_cluster_size, int(floor.sum()),
+                                          hidden_seeds(view, world, qpos, floor), record.mean_size(t)))
+                    bar.update(1)
+            finally:
+                view.close()
+    finally:
+        bar.close()
+    return moments
+
+
+def write(path: Path, moments: list[Moment]) -> dict:
+    """``timeseries_vision.csv`` and ``vision.png`` in ``path``; returns the summary."""
+    from experiments import plotting
+
+    write_csv(path / "timeseries_vision.csv", COLUMNS, [m.row() for m in moments])
+    counts = [m.count_right for m in moments]
+    errors = np.array([m.size_error for m in moments])
+    finite = errors[np.isfinite(errors)]
+    summary = {"moments": len(moments), "count_right": float(np.mean(counts)) if counts else float("nan"),
+               "size_within_5_percent": float(np.mean(finite <= 0.05)) if len(finite) else float("nan"),
+               "moments_with_hidden_seeds": float(np.mean([m.seeds_hidden > 0 for m in moments]))
+               if moments else float("nan"),
+               "hidden_seeds_per_moment": float(np.mean([m.seeds_hidden for m in moments])) if moments else 0.0}
+    plt = plotting.pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for r in sorted({m.replication for m in moments}):
+        mine = [m for m in moments if m.replication == r]
+        t = [m.time_s for m in mine]
+        ax.plot(t, [m.mean_cluster_size for m in mine], color="C0", lw=1.2, label="ground truth" if r == 0 else None)
+        ax.plot(t, [m.mean_cluster_size_seen for m in mine], "o", color="C1", ms=3,
+                label="measured from the plan view" if r == 0 else None)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("mean cluster size (seeds)")
+    ax.set_title(f"Clusters from pictures: seed count right in {summary['count_right']:.1%} of moments, "
+                 f"size within 5 % in {summary['size_within_5_percent']:.1%}", fontsize=9)
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper left")
+    fig.tight_layout()
+    fig.savefig(path / "vision.png", dpi=120)
+    plt.close(fig)
+    return summary

@@ -1,0 +1,211 @@
+"""Clusters measured from pictures, as the paper's experimenters measured them: from what a camera sees.
+
+``find_seeds`` takes a top-view RGB image, rendered (``mjsim.render``, view "top") or a photograph of a real
+arena taken from straight above, and a projection from pixels to the arena (``PinholeCamera`` from the
+renderer, or ``PlanScale`` for a photograph whose scale is given). It finds the seeds with OpenCV:
+
+1. seed pixels by colour (wood: hue 15 to 70 degrees, saturated enough, bright enough), inside the arena;
+2. the robots' grippers by colour (the fingers dark red, the arm anodised blue): a seed that touches one in
+   the picture is *in a gripper*, in its fingers' grasp or under its arm, and is left out: a camera cannot
+   make it out well, nor tell a seed held up from one on the floor;
+3. each blob of seed pixels is split into seeds by the peaks of its distance transform (its local maxima
+   at least ``CORE`` of a seed's radius from the blob's edge): touching seeds share a blob but not a peak.
+   A single peak is a standing seed seen from above (a disc), a ridge a seed lying on its side (a bar);
+4. each peak's centroid is taken back to the arena through the projection, at the height of the seed's top
+   as seen (25 mm standing, 16 mm lying), which is its centre's x and y.
+
+``measure`` then applies the cluster rule of ``mjsim.clusters`` to the centres found. Seeds the camera
+cannot see (under a robot's arm, between its fingers) are not found: that is what a camera measures.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from mjsim.clusters import DEFAULT_CLUSTER_DISTANCE, cluster_labels
+
+CORE = 0.5  # of a seed's radius: a core is the part of a blob at least this far inside it
+SEED_HUE_DEG = (15.0, 70.0)  # wood, from its shaded sides to its top lit from above
+SEED_MIN_SATURATION = 0.2  # the floor and the walls are grey: under 0.1
+SEED_MIN_VALUE = 0.2
+PAD_HUE_DEG = 12.0  # below it (or above 360 minus it), saturated and dark: a finger pad
+PAD_MIN_SATURATION = 0.5
+ARM_HUE_DEG = (200.0, 240.0)  # the arm's anodised blue
+ARM_MIN_SATURATION = 0.35
+TOUCH_PX = 2  # a seed this close (pixels) to a gripper in the picture touches it
+LYING_ELONGATION = 3.0  # a core this much longer than wide is a seed lying on its side (its ridge is 9 mm long)
+STANDING_TOP, LYING_TOP = 0.025, 0.016  # m: the height of the top a camera above sees
+
+
+@dataclass(frozen=True)
+class PlanScale:
+    """A photograph taken from straight above: ``metres_per_pixel``, and the pixel (column, row) over the
+    arena's centre. x grows to the image's right, y to its top."""
+
+    metres_per_pixel: float
+    centre_pixel: tuple[float, float]
+
+    def to_plane(self, pixels: np.ndarray, z: float | np.ndarray = 0.0) -> np.ndarray:
+        pixels = np.asarray(pixels, float).reshape(-1, 2)
+        x = (pixels[:, 0] - self.centre_pixel[0]) * self.metres_per_pixel
+        y = -(pixels[:, 1] - self.centre_pixel[1]) * self.metres_per_pixel
+        return np.column_stack([x, y, np.broadcast_to(np.asarray(z, float), x.shape)])
+
+    def project(self, points: np.ndarray) -> np.ndarray:
+        points = np.asarray(points, float).reshape(-1, 3)
+        return np.column_stack([self.centre_pixel[0] + points[:, 0] / self.metres_per_pixel,
+                                self.centre_pixel[1] - points[:, 1] / self.metres_per_pixel])
+
+
+@dataclass(frozen=True)
+class Seed:
+    """A seed found: its centre (m, in the arena's frame), whether it lies, and its core's pixel centroid."""
+
+    x: float
+    y: float
+    lying: bool
+    pixel: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class Seen:
+    """What ``measure`` found: the seeds, their clusters' labels, and the seeds left out in grippers."""
+
+    seeds: list[Seed]
+    labels: np.ndarray
+    in_grippers: int
+
+    @property
+    def n_clusters(self) -> int:
+        return int(len(np.unique(self.labels))) if len(self.labels) else 0
+
+    @property
+    def mean_cluster_size(self) -> float:
+        return len(self.seeds) / self.n_clusters if self.n_clusters else float("nan")
+
+
+def _hsv(image: np.ndarray):
+    import cv2
+
+    hsv = cv2.cvtColor(np.ascontiguousarray(image[..., :3]), cv2.COLOR_RGB2HSV_FULL).astype(float)
+    return hsv[..., 0] * 360.0 / 256.0, hsv[..., 1] / 255.0, hsv[..., 2] / 255.0
+
+
+def seed_pixels(image: np.ndarray) -> np.ndarray:
+    hue, saturation, value = _hsv(image)
+    return ((hue >= SEED_HUE_DEG[0]) & (hue <= SEED_HUE_DEG[1]) & (saturation >= SEED_MIN_SATURATION)
+            & (value >= SEED_MIN_VALUE))
+
+
+def gripper_pixels(hue: np.ndarray, saturation: np.ndarray, value: np.ndarray) -> np.ndarray:
+    """The robots' grippers, from the pixels' hue (degrees), saturation and value: the fingers (dark red) and
+    the arm (anodised blue)."""
+    fingers = (((hue <= PAD_HUE_DEG) | (hue >= 360 - PAD_HUE_DEG)) & (saturation >= PAD_MIN_SATURATION)
+               & (value >= 0.1) & (value <= 0.75))
+    arm = (hue >= ARM_HUE_DEG[0]) & (hue <= ARM_HUE_DEG[1]) & (saturation >= ARM_MIN_SATURATION) & (value >= 0.15)
+    return fingers | arm
+
+
+def arena_pixels(shape: tuple[int, int], projection, half_side: float) -> np.ndarray:
+    """The pixels that show the arena's floor inside its walls (lines stay lines through a pinhole, so the
+    arena is the polygon of its projected corners)."""
+    import cv2
+
+    corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], float) * half_side
+    pixels = projection.project(np.column_stack([corners, np.zeros(4)]))
+    mask = np.zeros(shape, np.uint8)
+    cv2.fillPoly(mask, [np.round(pixels).astype(np.int32)], 1)
+    return mask.astype(bool)
+
+
+def find_seeds(image: np.ndarray, projection, half_side: float, seed_radius: float = 0.008
+               ) -> tuple[list[Seed], int]:
+    """The seeds in a top view (see the module's docstring), and how many were left out in grippers.
+
+    Args:
+      image: RGB (height, width, 3).
+      projection: ``mjsim.render.PinholeCamera`` or ``PlanScale``: pixels to the arena and back.
+      half_side: half the arena's inner side, m; what lies outside is not looked at.
+      seed_radius: m.
+    """
+    import cv2
+
+    height, width = image.shape[:2]
+    hue, saturation, value = _hsv(image)
+    wood = ((hue >= SEED_HUE_DEG[0]) & (hue <= SEED_HUE_DEG[1]) & (saturation >= SEED_MIN_SATURATION)
+            & (value >= SEED_MIN_VALUE) & arena_pixels((height, width), projection, half_side))
+    near_gripper = cv2.dilate(gripper_pixels(hue, saturation, value).astype(np.uint8), np.ones((3, 3), np.uint8),
+                              iterations=TOUCH_PX) > 0
+    centre = projection.project(np.array([[0.0, 0.0, STANDING_TOP]]))[0]
+    edge = projection.project(np.array([[seed_radius, 0.0, STANDING_TOP]]))[0]
+    radius_px = float(np.hypot(*(edge - centre)))
+    hug = TOUCH_PX
+    mask = wood.astype(np.uint8)
+    count, blobs, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    found, in_grippers = [], 0
+    for b in range(1, count):
+        x, y, w, h, area = stats[b]
+        if area < CORE * radius_px ** 2:
+            continue
+        x0, y0 = max(0, x - hug - 1), max(0, y - hug - 1)
+        x1, y1 = min(width, x + w + hug + 1), min(height, y + h + hug + 1)
+        blob = (blobs[y0:y1, x0:x1] == b).astype(np.uint8)
+        for core in _peaks(blob, radius_px):
+            ys, xs = np.nonzero(core)
+            lying = _elongation(xs, ys) >= LYING_ELONGATION
+            u, v = xs.mean() + x0, ys.mean() + y0
+            if _touches(near_gripper[y0:y1, x0:x1], blob, core, radius_px):
+                in_grippers += 1
+                continue
+            point = projection.to_plane(np.array([[u, v]]), LYING_TOP if lying else STANDING_TOP)[0]
+            found.append(Seed(float(point[0]), float(point[1]), bool(lying), (float(u), float(v))))
+    return found, in_grippers
+
+
+def _peaks(blob: np.ndarray, radius_px: float) -> list[np.ndarray]:
+    """The seeds of a blob: the groups of its distance transform's local maxima at least ``CORE`` of a
+    radius inside it. A standing seed seen from above has one peak, a lying seed one ridge; seeds that touch
+    or overlap in the view (one leaning on another) have one each, while their centres are a radius apart."""
+    import cv2
+
+    distance = cv2.distanceTransform(blob, cv2.DIST_L2, 5)
+    size = max(3, int(round(1.2 * radius_px)) | 1)
+    crest = (distance >= cv2.dilate(distance, np.ones((size, size), np.float32)) - 0.5) \
+        & (distance >= CORE * radius_px)
+    joined = cv2.dilate(crest.astype(np.uint8), np.ones((3, 3), np.uint8), iterations=max(1, int(0.25 * radius_px)))
+    count, groups = cv2.connectedComponents(joined, connectivity=8)
+    return [(groups == k) & crest for k in range(1, count)]
+
+
+def _elongation(xs: np.ndarray, ys: np.ndarray) -> float:
+    if len(xs) < 3:
+        return 1.0
+    cov = np.cov(np.vstack([xs, ys]).astype(float))
+    eigen = np.sort(np.linalg.eigvalsh(cov))
+    return float(math.sqrt(max(eigen[1], 1e-9) / max(eigen[0], 0.25)))
+
+
+def _seed_region(blob: np.ndarray, core: np.ndarray, radius_px: float) -> np.ndarray:
+    """The seed's own pixels: the blob within a radius of its core."""
+    import cv2
+
+    grown = cv2.dilate(core.astype(np.uint8), np.ones((3, 3), np.uint8), iterations=max(1, int(radius_px)))
+    return (grown > 0) & (blob > 0)
+
+
+def _touches(near_gripper: np.ndarray, blob: np.ndarray, core: np.ndarray, radius_px: float) -> bool:
+    """The seed of this core touches a gripper in the picture (``near_gripper``: the pixels within
+    ``TOUCH_PX`` of one): it is in the fingers' grasp or under the arm."""
+    return bool(np.count_nonzero(_seed_region(blob, core, radius_px) & near_gripper) >= 3)
+
+
+def measure(image: np.ndarray, projection, half_side: float, distance: float = DEFAULT_CLUSTER_DISTANCE,
+            seed_radius: float = 0.008) -> Seen:
+    """The seeds in a top view and their clusters by ``mjsim.clusters``' rule (centres within ``distance``)."""
+    seeds, in_grippers = find_seeds(image, projection, half_side, seed_radius)
+    xy = np.array([[s.x, s.y] for s in seeds]).reshape(-1, 2)
+    labels = cluster_labels(xy, distance) if len(seeds) else np.zeros(0, int)
+    return Seen(seeds, labels, in_grippers)

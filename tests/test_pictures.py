@@ -1,0 +1,140 @@
+"""Pictures: the scene's cameras, rendering from records, and clusters measured from pictures."""
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from mjsim import WorldConfig, build_world, render, vision
+from mjsim.clusters import measure, seed_centres
+
+
+def world_of(robots=1, seeds=0, arena=0.8, seed=3):
+    return build_world(WorldConfig(arena=arena, robots=robots, seeds=seeds, seed=seed))
+
+
+@pytest.mark.parametrize("view", ["top", "photo"])
+def test_the_cameras_are_in_the_scene_and_frame_the_whole_arena(view):
+    for arena in (0.8, 1.13):
+        world = world_of(arena=arena)
+        name = render.VIEWS[view][0]
+        assert world.model.camera(name).id >= 0  # named in the compiled model, for the viewer too
+        camera = render.ArenaView(world, view)
+        try:
+            projection = camera.camera()
+            h = world.half_side
+            corners = np.array([[x, y, z] for x in (-h, h) for y in (-h, h) for z in (0.0, 0.08)])
+            pixels = projection.project(corners)
+            assert np.all(pixels[:, 0] > 0) and np.all(pixels[:, 0] < camera.width), (arena, pixels)
+            assert np.all(pixels[:, 1] > 0) and np.all(pixels[:, 1] < camera.height), (arena, pixels)
+        finally:
+            camera.close()
+
+
+def test_rendering_from_recorded_poses_equals_the_live_render():
+    world = world_of(robots=2, seeds=6)
+    world.data.ctrl[:2] = 40.0  # robot 0's wheels: it drives off
+    mujoco.mj_step(world.model, world.data, nstep=200)
+    mujoco.mj_forward(world.model, world.data)  # positions of the state now (mj_step leaves them a step behind)
+    for view in ("top", "photo"):
+        camera = render.ArenaView(world, view, size=(320, 240))
+        try:
+            live = camera.render()
+            recorded = camera.render(world.data.qpos.copy())
+            assert np.array_equal(live, recorded), view
+        finally:
+            camera.close()
+
+
+def test_interpolated_poses_keep_unit_quaternions_and_the_records_themselves():
+    world = world_of(robots=1, seeds=2)
+    a = world.data.qpos.copy()
+    world.place_robot(0, 0.1, 0.05, 1.0)
+    b = world.data.qpos.copy()
+    times, poses = np.array([0.0, 1.0]), np.array([a, b])
+    assert np.array_equal(render.interpolate_pose(world.model, times, poses, 0.0), a)
+    assert np.array_equal(render.interpolate_pose(world.model, times, poses, 1.0), b)
+    middle = render.interpolate_pose(world.model, times, poses, 0.5)
+    adr = world.model.jnt_qposadr[world.model.body_jntadr[world.robot_body_ids[0]]]
+    assert np.linalg.norm(middle[adr + 3:adr + 7]) == pytest.approx(1.0)
+    assert middle[adr:adr + 2] == pytest.approx((a[adr:adr + 2] + b[adr:adr + 2]) / 2)
+
+
+def lay(world, seed, x, y, lying=False, heading=0.0):
+    """Put a seed at (x, y), standing, or lying on its side along ``heading``."""
+    model, data = world.model, world.data
+    adr = model.jnt_qposadr[model.body_jntadr[world.seed_body_ids[seed]]]
+    if not lying:
+        world.place_seed(seed, x, y)
+        return
+    # lying: the axis horizontal along heading; the body frame sits at the bottom face's middle
+    half = world.seed_height / 2
+    quat = np.zeros(4)
+    mujoco.mju_euler2Quat(quat, np.array([0.0, math.pi / 2, heading]), "xyz")
+    axis = np.array([math.cos(heading), math.sin(heading), 0.0])
+    bottom = np.array([x, y, world.seed_radius]) - axis * half
+    data.qpos[adr:adr + 3] = bottom
+    data.qpos[adr + 3:adr + 7] = quat
+    mujoco.mj_forward(model, data)
+
+
+LAYOUTS = {
+    "standing, apart": [(0.0, 0.0, False), (0.1, 0.05, False), (-0.2, 0.15, False)],
+    "lying, apart": [(0.05, -0.1, True), (-0.1, 0.1, True)],
+    "touching in a row": [(0.0, 0.0, False), (0.016, 0.0, False), (0.032, 0.0, False), (0.048, 0.0, False)],
+    "touching, standing and lying": [(0.0, 0.1, False), (0.0215, 0.1, True), (-0.016, 0.1, False)],
+    "beside a wall": [(0.3915, 0.0, False), (-0.3915, 0.2, False), (0.1, -0.3915, False)],
+    "beside a robot": [(-0.2 + 0.0275 + 0.009, -0.25, False), (-0.2, -0.25 + 0.0275 + 0.009, False)],
+}
+
+
+@pytest.mark.parametrize("layout", list(LAYOUTS))
+def test_the_vision_finds_every_seed_laid_out_by_hand(layout):
+    placed = LAYOUTS[layout]
+    world = world_of(robots=1, seeds=len(placed))
+    world.place_robot(0, -0.2, -0.25, math.pi)  # facing away: its gripper over no seed
+    for i, (x, y, lying) in enumerate(placed):
+        lay(world, i, x, y, lying)
+    camera = render.ArenaView(world, "top", size=(1280, 1280))
+    try:
+        seen = vision.measure(camera.render(), camera.camera(), world.half_side)
+    finally:
+        camera.close()
+    truth = measure(seed_centres(world))
+    assert len(seen.seeds) == len(placed), layout
+    assert seen.n_clusters == truth.n_clusters, layout
+    found = np.array([[s.x, s.y] for s in seen.seeds])
+    for i, (x, y, lying) in enumerate(placed):
+        centre = seed_centres(world)[i, :2]
+        nearest = int(np.argmin(np.linalg.norm(found - centre, axis=1)))
+        assert np.linalg.norm(found[nearest] - centre) < 0.004, (layout, i)
+        assert seen.seeds[nearest].lying == lying, (layout, i)
+
+
+def test_a_seed_held_in_a_gripper_is_not_counted():
+    world = world_of(robots=1, seeds=2)
+    from experiments.studies.grip_creep import grip_a_seed
+
+    world, sim = grip_a_seed(np.random.default_rng(0), 0.0, 0.0, 0.0)
+    assert seed_centres(world)[0, 2] > 0.02  # held up
+    camera = render.ArenaView(world, "top", size=(1280, 1280))
+    try:
+        seen = vision.measure(camera.render(), camera.camera(), world.half_side)
+    finally:
+        camera.close()
+    assert len(seen.seeds) == world.config.seeds - 1 and seen.in_grippers == 1
+
+
+def test_a_photograph_from_above_measures_with_its_scale():
+    scale = vision.PlanScale(metres_per_pixel=0.001, centre_pixel=(400.0, 300.0))
+    points = np.array([[0.1, 0.05, 0.0], [-0.2, -0.1, 0.0]])
+    assert scale.to_plane(scale.project(points))[:, :2] == pytest.approx(points[:, :2])
+    image = np.full((600, 800, 3), 140, np.uint8)  # a grey floor
+    import cv2
+
+    for x, y in ((0.0, 0.0), (0.016, 0.0), (0.2, 0.1)):  # three standing seeds, seen from straight above
+        u, v = scale.project(np.array([[x, y, 0.0]]))[0]
+        cv2.circle(image, (int(round(u)), int(round(v))), 8, (230, 180, 110), -1)
+    seen = vision.measure(image, scale, half_side=0.29)
+    assert len(seen.seeds) == 3 and seen.n_clusters == 2
