@@ -27,6 +27,7 @@ def main():
     n_rays = ir.hit_geom.shape[1]
     geomid, dist, normal = np.zeros(n_rays, np.int32), np.zeros(n_rays), np.zeros(3 * n_rays)
     roots = np.repeat(sim.world.robot_body_ids, 8)
+    ir.cast()  # the compiled code loaded before timing
     kernel = multiray = 0.0
     for _ in range(args.states):
         sim.run(0.5)

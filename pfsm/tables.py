@@ -41,7 +41,8 @@ class InverseLinear:
     b: float
 
     def __call__(self, n) -> np.ndarray:
-        return 1.0 / (self.a + self.b * (np.asarray(n, float) - 1.0))
+        with np.errstate(divide="ignore"):  # a = 0 gives P(1) = inf: the fit holds from size 2 (Table.values clips)
+            return 1.0 / (self.a + self.b * (np.asarray(n, float) - 1.0))
 
     @classmethod
     def fit(cls, sizes, shares, weights=None) -> "InverseLinear":

@@ -69,6 +69,13 @@ def _guarded(task, queue, key, threaded):
         return None, _describe(error) + "\n" + traceback.format_exc(limit=-3)
 
 
+def _leave_interrupts_to_the_parent() -> None:
+    """A worker's initializer: Ctrl-C reaches the whole process group, and the parent stops the pool."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def _processes(tasks, jobs: int, advance, finished) -> None:
     from experiments.runner.three_d import cores_to_spare
 
@@ -76,7 +83,7 @@ def _processes(tasks, jobs: int, advance, finished) -> None:
     context = multiprocessing.get_context("spawn")
     with context.Manager() as manager:
         queue = manager.Queue()
-        pool = context.Pool(jobs)
+        pool = context.Pool(jobs, initializer=_leave_interrupts_to_the_parent)
         try:
             pending = {key: (task, pool.apply_async(_guarded, (task, queue, key, threaded)))
                        for key, task in enumerate(tasks)}
