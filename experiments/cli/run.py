@@ -112,7 +112,8 @@ def print_summary(meta: dict, out: Path) -> None:
         print(f"  {meta['sim_time_s']:g} simulated s in {wall:.1f} s of wall time "
               f"({meta['sim_time_s'] / wall:.1f}x real time); the replications took {ran:.1f} s in all")
     written = [name for name in ("timeseries.csv", "encounters.csv", "occupancy.csv", "run.json",
-                                 "mean_cluster_size.png", "start.png", "end.png", "video.mp4")
+                                 "mean_cluster_size.png", "start.png", "end.png", "start_photo.png", "end_photo.png",
+                                 "video.mp4")
                if (out / name).exists()]
     print(f"  wrote {out}/{', '.join(written)} and replications/")
 
