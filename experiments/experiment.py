@@ -32,8 +32,8 @@ from pathlib import Path
 
 from controllers.clustering import ClusteringParameters
 from mjsim.clusters import DEFAULT_CLUSTER_DISTANCE
+from mjsim.simulation import SENSING_PERIOD  # records fall on whole sensing ticks
 
-TICK = 0.02  # s: the 3D simulation's sensing period; records fall on whole ticks
 
 
 class ExperimentError(ValueError):
@@ -108,9 +108,9 @@ class Experiment:
             _positive(getattr(self, name), name)
         if self.duration < 1:
             raise ExperimentError(f"'duration' must be at least 1 s, not {self.duration!r}.")
-        ticks = self.record_every / TICK
+        ticks = self.record_every / SENSING_PERIOD
         if abs(ticks - round(ticks)) > 1e-6 or round(ticks) < 1:
-            raise ExperimentError(f"'record_every' must be a whole number of {TICK * 1000:g} ms ticks, "
+            raise ExperimentError(f"'record_every' must be a whole number of {SENSING_PERIOD * 1000:g} ms ticks, "
                                   f"not {self.record_every!r} s.")
         if not isinstance(self.pfsm, dict):
             raise ExperimentError("'pfsm' must be a table of PFSM options.")

@@ -18,7 +18,7 @@ import numpy as np
 
 from experiments.errors import UserError
 from experiments.experiment import Experiment
-from experiments.records import RunFolder, timeseries_arrays
+from experiments.records import RunFolder
 
 #: What a ring's colour says (RGB), and which recorded behaviours it stands for. Carrying wins over
 #: searching, avoiding and moving back: a robot carrying a seed is shown carrying.
@@ -81,9 +81,8 @@ class RunRecord:
         poses = load_pose_record(folder, replication)
         if poses.qpos.shape[1] != world.model.nq:
             raise UserError(f"the poses in {path} do not fit the model as it is now; run the experiment again")
-        times, columns = timeseries_arrays(folder)
-        row = list(np.unique(folder.table("timeseries.csv")["replication"]).astype(int)).index(replication)
-        return cls(folder, experiment, replication, world, poses, times, columns["mean_cluster_size"][row])
+        series = folder.table("timeseries.csv", replication)
+        return cls(folder, experiment, replication, world, poses, series["time_s"], series["mean_cluster_size"])
 
     @property
     def duration(self) -> float:
@@ -148,7 +147,7 @@ def _open_view(world, view: str):
         return None
 
 
-def start_and_end(folder: RunFolder, experiment: Experiment, video: bool = False) -> list[str]:
+def start_and_end(folder: RunFolder, video: bool = False) -> list[str]:
     """``start.png``, ``end.png``, ``start_photo.png``, ``end_photo.png`` and (``video``) ``video.mp4`` of
     the folder's first finished replication."""
     record = RunRecord.open(folder.path)
@@ -207,7 +206,7 @@ def annotated(image: np.ndarray, camera, record: RunRecord, t: float) -> np.ndar
         radius = max(4, int(round(np.hypot(eu - u, ev - v))))
         cv2.circle(image, (int(round(u)), int(round(v))), radius, ACTIVITIES[what][1], max(2, int(3 * scale)),
                    cv2.LINE_AA)
-    font, thick = cv2.FONT_HERSHEY_SIMPLEX, max(1, int(round(2 * scale)))
+    thick = max(1, int(round(2 * scale)))
     _shade(image, 0, 0, int(470 * scale), int(40 * scale))
     _shade(image, 0, int(40 * scale), int(150 * scale), int((48 + 22 * len(ACTIVITIES)) * scale))
     size = record.mean_size(t)

@@ -42,6 +42,12 @@ def write_json(path: Path, content: dict) -> None:
     tmp.replace(path)
 
 
+def as_json(content):
+    """What ``content`` reads as once written to JSON and read back (tuples as lists, numpy scalars as
+    numbers): to compare with a ``run.json``."""
+    return json.loads(json.dumps(content, default=_json_default))
+
+
 def _json_default(value):
     if isinstance(value, (np.integer, np.floating, np.bool_)):
         return value.item()
@@ -111,9 +117,10 @@ class RunFolder:
             return []
         return sorted(int(p.name) for p in base.iterdir() if p.name.isdigit() and (p / DONE_MARKER).exists())
 
-    def table(self, name: str) -> dict[str, np.ndarray]:
-        """A CSV table of the folder as arrays by column (numbers as floats, ``outcome`` as strings)."""
-        path = self.path / name
+    def table(self, name: str, replication: int | None = None) -> dict[str, np.ndarray]:
+        """A CSV table of the folder, or of one of its replications, as arrays by column (numbers as floats,
+        ``outcome`` as strings)."""
+        path = (self.path if replication is None else self.replication_dir(replication)) / name
         if not path.exists():
             raise UserError(f"{self.path} has no {name}")
         header, rows = read_csv(path)

@@ -94,8 +94,8 @@ def _hsv(image: np.ndarray):
     return hsv[..., 0] * 360.0 / 256.0, hsv[..., 1] / 255.0, hsv[..., 2] / 255.0
 
 
-def seed_pixels(image: np.ndarray) -> np.ndarray:
-    hue, saturation, value = _hsv(image)
+def seed_pixels(hue: np.ndarray, saturation: np.ndarray, value: np.ndarray) -> np.ndarray:
+    """The seeds' wood, from the pixels' hue (degrees), saturation and value."""
     return ((hue >= SEED_HUE_DEG[0]) & (hue <= SEED_HUE_DEG[1]) & (saturation >= SEED_MIN_SATURATION)
             & (value >= SEED_MIN_VALUE))
 
@@ -135,23 +135,20 @@ def find_seeds(image: np.ndarray, projection, half_side: float, seed_radius: flo
 
     height, width = image.shape[:2]
     hue, saturation, value = _hsv(image)
-    wood = ((hue >= SEED_HUE_DEG[0]) & (hue <= SEED_HUE_DEG[1]) & (saturation >= SEED_MIN_SATURATION)
-            & (value >= SEED_MIN_VALUE) & arena_pixels((height, width), projection, half_side))
+    wood = seed_pixels(hue, saturation, value) & arena_pixels((height, width), projection, half_side)
     near_gripper = cv2.dilate(gripper_pixels(hue, saturation, value).astype(np.uint8), np.ones((3, 3), np.uint8),
                               iterations=TOUCH_PX) > 0
     centre = projection.project(np.array([[0.0, 0.0, STANDING_TOP]]))[0]
     edge = projection.project(np.array([[seed_radius, 0.0, STANDING_TOP]]))[0]
     radius_px = float(np.hypot(*(edge - centre)))
-    hug = TOUCH_PX
-    mask = wood.astype(np.uint8)
-    count, blobs, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    count, blobs, stats, _ = cv2.connectedComponentsWithStats(wood.astype(np.uint8), connectivity=8)
     found, in_grippers = [], 0
     for b in range(1, count):
         x, y, w, h, area = stats[b]
         if area < CORE * radius_px ** 2:
             continue
-        x0, y0 = max(0, x - hug - 1), max(0, y - hug - 1)
-        x1, y1 = min(width, x + w + hug + 1), min(height, y + h + hug + 1)
+        x0, y0 = max(0, x - TOUCH_PX - 1), max(0, y - TOUCH_PX - 1)
+        x1, y1 = min(width, x + w + TOUCH_PX + 1), min(height, y + h + TOUCH_PX + 1)
         blob = (blobs[y0:y1, x0:x1] == b).astype(np.uint8)
         for core in _peaks(blob, radius_px):
             ys, xs = np.nonzero(core)

@@ -24,8 +24,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
 from pfsm.geometry import Geometry
 from pfsm.tables import FIT_FROM_SIZE, InverseLinear, Table
 

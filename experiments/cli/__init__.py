@@ -50,6 +50,16 @@ def positive_int(text: str) -> int:
     return value
 
 
+def positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a number")
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"{value:g} must be positive")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="khepera", description=(
         "A MuJoCo Khepera I with its Gripper turret, and Martinoli and Mondada's seed-clustering "
@@ -91,12 +101,13 @@ def add_runner_options(parser) -> None:
                         help="with --backend ray: the address of a running Ray cluster (default: start one here)")
 
 
-def experiment_from_args(args, **more):
-    """The experiment the file and the options describe; a bad one is a UserError."""
+def experiment_from_args(args, base=None, **more):
+    """The experiment the file and the options describe, or ``base`` (default: the reference setting)
+    without a file; a bad one is a UserError."""
     from experiments.experiment import Experiment, ExperimentError
 
     try:
-        experiment = Experiment.from_toml(args.experiment) if args.experiment else Experiment()
+        experiment = Experiment.from_toml(args.experiment) if args.experiment else (base or Experiment())
         return experiment.with_overrides(robots=args.robots, seeds=args.seeds, arena=args.arena,
                                          duration=args.duration, replications=args.replications,
                                          seed=args.seed, record_every=args.record_every, **more)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 import time
 from pathlib import Path
 
@@ -10,6 +9,8 @@ from experiments.errors import UserError
 
 
 def add_parser(commands) -> None:
+    from experiments.cli import positive_float
+
     measure = commands.add_parser(
         "measure", help="measure the clusters of a 3D run from pictures, as an experimenter with a camera would",
         description="Render the plan view of a khepera run folder's recorded moments, find the seeds in the "
@@ -18,19 +19,10 @@ def add_parser(commands) -> None:
     measure.add_argument("folder", type=Path, help="a khepera run output folder")
     measure.add_argument("--from-images", action="store_true", dest="from_images", required=True,
                          help="measure from rendered pictures (the only way, for now)")
-    measure.add_argument("--every", type=_positive, default=10.0, help="simulated seconds between moments (default 10)")
+    measure.add_argument("--every", type=positive_float, default=10.0, help="simulated seconds between moments (default 10)")
     measure.add_argument("--out", type=Path, default=None, help="output folder (default: DIR)")
     measure.set_defaults(handler=handle)
 
-
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is not a number")
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"{value:g} must be positive")
-    return value
 
 
 def handle(args) -> None:

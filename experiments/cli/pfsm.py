@@ -43,14 +43,8 @@ def handle(args) -> None:
     if args.calibrate_from and args.calibration:
         raise UserError("Give --calibrate-from or --calibration, not both")
     source = RunFolder(args.calibrate_from) if args.calibrate_from else None
-    if source is not None and args.experiment is None:
-        meta = source.metadata()
-        base = Experiment(**meta["experiment"]).validated()
-        args.experiment = None
-        experiment = _with_options(base, args)
-    else:
-        experiment = experiment_from_args(args)
-    experiment = _pfsm_overrides(experiment, args)
+    base = Experiment(**source.metadata()["experiment"]) if source is not None else None
+    experiment = _pfsm_overrides(experiment_from_args(args, base=base), args)
     sizes = ModelSizes.measure()
     calibration = None
     args.out.mkdir(parents=True, exist_ok=True)
@@ -69,16 +63,6 @@ def handle(args) -> None:
     if outcome.failed:
         raise RunsFailed(f"the PFSM run failed: {outcome.failed[0]}")
     print_summary(RunFolder(args.out).metadata(), args.out, already=bool(outcome.skipped and not outcome.ran))
-
-
-def _with_options(base: Experiment, args) -> Experiment:
-    from experiments.experiment import ExperimentError
-
-    try:
-        return base.with_overrides(robots=args.robots, seeds=args.seeds, arena=args.arena, duration=args.duration,
-                                   replications=args.replications, seed=args.seed, record_every=args.record_every)
-    except ExperimentError as error:
-        raise UserError(str(error))
 
 
 def _pfsm_overrides(experiment: Experiment, args) -> Experiment:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 import time
 from pathlib import Path
 
@@ -10,7 +9,7 @@ from experiments.errors import UserError
 
 
 def add_parser(commands) -> None:
-    from experiments.cli import positive_int
+    from experiments.cli import positive_float, positive_int
 
     render = commands.add_parser(
         "render", help="re-render a 3D run from its recorded poses: moments and videos",
@@ -23,22 +22,13 @@ def add_parser(commands) -> None:
                         help="the plan view, the photo view, or both (default: both for moments, top for video)")
     render.add_argument("--replication", type=int, default=None, help="which replication (default: the first)")
     render.add_argument("--video", action="store_true", help="render a video of the whole replication")
-    render.add_argument("--speed", type=_positive, default=10.0,
+    render.add_argument("--speed", type=positive_float, default=10.0,
                         help="simulated seconds per second of video (default 10)")
     render.add_argument("--fps", type=positive_int, default=30, help="frames per second of video (default 30)")
     render.add_argument("--plain", action="store_true", help="moments without the time, rings and legend")
     render.add_argument("--out", type=Path, default=None, help="output folder (default: DIR/render)")
     render.set_defaults(handler=handle)
 
-
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is not a number")
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"{value:g} must be positive")
-    return value
 
 
 def handle(args) -> None:

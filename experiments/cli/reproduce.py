@@ -14,8 +14,6 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
 from experiments.errors import RunsFailed, UserError
 from experiments.records import RunFolder, write_json
 from experiments.reproduction.plan import FIGURES

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -55,7 +54,7 @@ def configuration(experiment: Experiment, out: Path, name: str = "", video: bool
     def finish(config):
         plotting.run_figure(config.folder)
         if config.folder.done_replications():
-            pictures.start_and_end(config.folder, config.experiment, video=video)
+            pictures.start_and_end(config.folder, video=video)
 
     return Configuration(name=name or out.name, simulator="3d", experiment=experiment, folder=RunFolder(out),
                          finish=finish)
@@ -117,6 +116,3 @@ def print_summary(meta: dict, out: Path) -> None:
                if (out / name).exists()]
     print(f"  wrote {out}/{', '.join(written)} and replications/")
 
-
-def load_metadata(out: Path) -> dict:
-    return json.loads((out / "run.json").read_text())

@@ -31,7 +31,7 @@ import numpy as np
 
 from experiments import runner
 from experiments.cli.run import configuration
-from experiments.diagnostics.topples import LYING_DEG, STANDING_DEG
+from experiments.diagnostics.topples import LYING_DEG, STANDING_DEG, topple_step
 from experiments.errors import UserError
 from experiments.experiment import Experiment
 from experiments.records import RunFolder, timeseries_arrays
@@ -55,11 +55,11 @@ def knocked_over(folder: RunFolder, experiment: Experiment) -> tuple[int, int]:
             world.data.qpos[:] = qpos
             mujoco.mj_kinematics(world.model, world.data)
             tilt, held = seed_tilts(world), held_up(seed_centres(world))
-            if standing is not None:
-                toppled += int(np.count_nonzero(standing & (tilt > LYING_DEG) & ~held))
-                standing = (standing & (tilt <= LYING_DEG)) | (tilt < STANDING_DEG)
-            else:
+            if standing is None:
                 standing = tilt < STANDING_DEG
+            else:
+                now, standing = topple_step(standing, tilt, held)
+                toppled += int(np.count_nonzero(now))
         lying += int(np.count_nonzero(tilt > LYING_DEG))
     return toppled, lying
 

@@ -28,6 +28,13 @@ LYING_DEG = 60.0
 LOST_WITHIN_S = 3.0
 
 
+def topple_step(standing: np.ndarray, tilt: np.ndarray, held: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """From the seeds standing so far and their tilts (degrees) and held-up flags now: which toppled (stood,
+    now lie, on the floor), and which count as standing from now on."""
+    toppled = standing & (tilt > LYING_DEG) & ~held
+    return toppled, (standing & (tilt <= LYING_DEG)) | (tilt < STANDING_DEG)
+
+
 @dataclass(frozen=True)
 class Topple:
     replication: int
@@ -54,14 +61,14 @@ class ToppleWatch:
         self._last_held[held] = time
         tilt = seed_tilts(world)
         found = []
-        for seed in np.flatnonzero(self._standing & (tilt > LYING_DEG) & ~held):
+        toppled, self._standing = topple_step(self._standing, tilt, held)
+        for seed in np.flatnonzero(toppled):
             distance = np.linalg.norm(world.robot_poses()[:, :2] - centres[seed, :2], axis=1)
             robot = int(np.argmin(distance))
             controller = controllers[robot]
             found.append(Topple(self.replication, round(time, 2), int(seed), robot,
                                 controller.behaviour_name + (" (carrying)" if controller.carrying else ""),
                                 bool(time - self._last_held[seed] < LOST_WITHIN_S)))
-        self._standing = (self._standing & (tilt <= LYING_DEG)) | (tilt < STANDING_DEG)
         return found
 
 

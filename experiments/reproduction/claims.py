@@ -37,6 +37,12 @@ def _se(curve: Curve, t: float) -> float:
     return curve.at(t, curve.sd) / math.sqrt(max(1, curve.replications))
 
 
+def _by_robots(plan, curves, model: str, names) -> list[tuple[int, Curve]] | None:
+    """(robots, curve) of each of the runs ``names`` in ``model``, or None when one is missing."""
+    found = [(plan.experiments[n].robots, curves.get((model, n))) for n in names]
+    return None if any(c is None for _, c in found) else found
+
+
 def _t90_text(items) -> str:
     return ", ".join(f"{label} {t:.0f} s" for label, t in items).replace("1 robots", "1 robot")
 
@@ -64,8 +70,8 @@ def _groups_saturate_first(plan, curves) -> Claim:
                   "t90 of 4 and 5 robots below the t90 of every group of 1 to 3 robots.",
                   expected={"3d": True, "pfsm": False})
     for model in MODELS_CHECKED:
-        found = [(plan.experiments[n].robots, curves.get((model, n))) for n in figure.runs]
-        if any(c is None for _, c in found):
+        found = _by_robots(plan, curves, model, figure.runs)
+        if found is None:
             claim.results[model] = (None, "runs missing")
             continue
         t90 = {robots: saturation_time(c) for robots, c in found}
@@ -131,8 +137,8 @@ def _superlinearity(plan, curves) -> Claim:
                   "no group's gain per teammate above the single robot's by more than twice the standard error "
                   "of their difference, at any fixed time.", expected={"3d": True, "pfsm": True})
     for model in MODELS_CHECKED:
-        found = [(plan.experiments[n].robots, curves.get((model, n))) for n in figure.runs]
-        if any(c is None for _, c in found):
+        found = _by_robots(plan, curves, model, figure.runs)
+        if found is None:
             claim.results[model] = (None, "runs missing")
             continue
         one = next((c.per_teammate() for k, c in found if k == 1), None)

@@ -9,12 +9,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
 from experiments import plotting
 from experiments.records import write_csv
 from experiments.reproduction.curves import Curve
-from experiments.reproduction.plan import MODEL_NAMES, Figure, Plan
+from experiments.reproduction.plan import Figure, Plan
 
 CSV_COLUMNS = ["figure", "panel", "model", "configuration", "time_s", "mean", "sd", "replications"]
 STYLES = {"pfsm": "-", "pfsm-calibrated": "--", "pfsm-single-seed": ":"}
@@ -88,28 +86,3 @@ def draw(plan: Plan, figure: Figure, curves: dict[tuple[str, str], Curve], out: 
     plt.close(fig)
     write_csv(out / f"{figure.name}.csv", CSV_COLUMNS, csv_rows)
     return [f"{figure.name}.png", f"{figure.name}.csv"]
-
-
-def model_label(model: str) -> str:
-    return MODEL_NAMES.get(model, model)
-
-
-def pick_times(times: tuple[float, ...], curve: Curve | None) -> list[float]:
-    """The figure's fixed times that the curve covers, and its end if the figure's are beyond it."""
-    if curve is None:
-        return list(times)
-    end = float(curve.times[-1])
-    kept = [t for t in times if t <= end + 1e-9]
-    if not kept or kept[-1] < end - 1e-9 and end < max(times):
-        kept.append(end)
-    return kept
-
-
-def table_at(curve: Curve | None, times: list[float]) -> list[str]:
-    if curve is None:
-        return ["-"] * len(times)
-    return [f"{curve.at(t):.2f} ± {curve.at(t, curve.sd):.2f}" for t in times]
-
-
-def short(values: np.ndarray) -> str:
-    return ", ".join(f"{v:.2f}" for v in values)

@@ -13,20 +13,29 @@ EXPECTED_REPLICATIONS = 1000  # replications of the PFSM for its expected curve
 SWEEP_REPLICATIONS = 100
 
 
+def largest_error(predicted, three_d, end: float) -> tuple[float, float] | None:
+    """The largest relative error of ``predicted(t)`` against the 3D mean at every minute from 5 minutes to
+    ``end``, and the minute it falls at (None before 5 minutes)."""
+    minutes = np.arange(300.0, end + 1e-9, 60.0)
+    if not len(minutes):
+        return None
+    errors = [abs(predicted(t) / three_d.at(t) - 1) for t in minutes]
+    worst = int(np.argmax(errors))
+    return float(errors[worst]), float(minutes[worst])
+
+
 def expected_errors(plan, sizes, calibration, curves) -> list[dict]:
-    """How far each PFSM's expected curve (the mean of ``EXPECTED_REPLICATIONS`` replications, so that
-    the PFSM's own spread drops out) lies from the 3D mean: the largest relative error at every minute from 5
-    minutes to the end of the 3D runs, for every setting the figures hold."""
+    """How far each PFSM lies from the 3D mean, for every setting the figures hold (``largest_error``, to the
+    end of the 3D runs): "paper" and "calibrated", the expected curves (the means of
+    ``EXPECTED_REPLICATIONS`` replications, so that the PFSM's own spread drops out), and "plotted", the
+    calibrated PFSM's replications of the figures."""
     rows = []
     for name in plan.names("pfsm-calibrated"):
         three_d = curves.get(("3d", name))
-        if three_d is None:
+        if three_d is None or three_d.times[-1] < 300.0:
             continue
         experiment = plan.experiments[name]
         end = float(three_d.times[-1])
-        minutes = np.arange(300.0, end + 1e-9, 60.0)
-        if not len(minutes):
-            continue
         row = {"name": name, "calibrated_on": name == plan.calibrate_on}
         for label, model in (("paper", pfsm_model(experiment, sizes)),
                              ("calibrated", pfsm_model(experiment, sizes, calibration) if calibration else None)):
@@ -34,9 +43,10 @@ def expected_errors(plan, sizes, calibration, curves) -> list[dict]:
                 continue
             records = model.simulate(end, EXPECTED_REPLICATIONS, experiment.seed, 60.0)
             mean = np.nanmean(records.mean_cluster_size, axis=0)
-            errors = [abs(mean[int(round(t / 60))] / three_d.at(t) - 1) for t in minutes]
-            worst = int(np.argmax(errors))
-            row[label] = (float(errors[worst]), float(minutes[worst]))
+            row[label] = largest_error(lambda t: mean[int(round(t / 60))], three_d, end)
+        plotted = curves.get(("pfsm-calibrated", name))
+        if plotted is not None:
+            row["plotted"] = largest_error(plotted.at, three_d, min(end, float(plotted.times[-1])))
         rows.append(row)
     return rows
 

@@ -8,17 +8,31 @@ import platform
 from datetime import date
 from pathlib import Path
 
-import numpy as np
 
 from experiments.reproduction.claims import Claim
 from experiments.reproduction.curves import Curve
-from experiments.reproduction.figures import pick_times, table_at
 from experiments.reproduction.plan import MODEL_NAMES, Plan
 from experiments.reproduction.predictions import EXPECTED_REPLICATIONS, SWEEP_REPLICATIONS
 from pfsm import PAPER_CONSTRUCTION, PAPER_DESTRUCTION
 
-TABLE_MODELS = ("3d", "pfsm", "pfsm-calibrated")
 PAPER_ROBOTS_ERROR, PAPER_PFSM_ERROR = 0.25, 0.20
+
+
+def pick_times(times: tuple[float, ...], curve: Curve | None) -> list[float]:
+    """The figure's fixed times that the curve covers, and its end if the figure's are beyond it."""
+    if curve is None:
+        return list(times)
+    end = float(curve.times[-1])
+    kept = [t for t in times if t <= end + 1e-9]
+    if not kept or kept[-1] < end - 1e-9 and end < max(times):
+        kept.append(end)
+    return kept
+
+
+def table_at(curve: Curve | None, times: list[float]) -> list[str]:
+    if curve is None:
+        return ["-"] * len(times)
+    return [f"{curve.at(t):.2f} ± {curve.at(t, curve.sd):.2f}" for t in times]
 
 
 def _verdict(holds) -> str:
@@ -31,24 +45,6 @@ def _agreement(claim: Claim, model: str) -> str:
     if holds is None or expected is None:
         return ""
     return " (as the paper found)" if holds == expected else " (unlike the paper)"
-
-
-def prediction_errors(plan: Plan, curves: dict) -> list[tuple[str, float, str]]:
-    """For every 20-minute configuration: the calibrated PFSM's largest relative error against the 3D mean at
-    every minute from 5 minutes to the end."""
-    out = []
-    for name in plan.names("pfsm-calibrated"):
-        a, b = curves.get(("3d", name)), curves.get(("pfsm-calibrated", name))
-        if a is None or b is None:
-            continue
-        end = min(float(a.times[-1]), float(b.times[-1]), 1200.0 if a.times[-1] <= 1200 else float(a.times[-1]))
-        minutes = np.arange(300.0, end + 1e-9, 60.0)
-        if not len(minutes):
-            continue
-        errors = [abs(b.at(t) / a.at(t) - 1) for t in minutes]
-        worst = int(np.argmax(errors))
-        out.append((name, float(errors[worst]), f"{minutes[worst]:.0f} s"))
-    return out
 
 
 def write(path: Path, plan: Plan, curves: dict[tuple[str, str], Curve], claims: list[Claim],
@@ -198,7 +194,6 @@ def write(path: Path, plan: Plan, curves: dict[tuple[str, str], Curve], claims: 
                 add(f"| {row['clusters_present']} | {row['robot_seconds']:.0f} | {row['encounters']} | "
                     f"{row['observed_rate']:.4f} | {row['model_rate']:.4f} |")
         add("")
-        errors = {name: (error, at) for name, error, at in prediction_errors(plan, curves)}
         if expected:
             add("How well each PFSM predicts the 3D simulation: the largest relative error of its mean against "
                 "the 3D mean (5 replications) at every minute from 5 minutes to the end of the 3D runs. "
@@ -212,8 +207,8 @@ def write(path: Path, plan: Plan, curves: dict[tuple[str, str], Curve], claims: 
                 cells = []
                 for key in ("paper", "calibrated"):
                     cells.append(f"{row[key][0]:.0%} (at {row[key][1]:.0f} s)" if key in row else "-")
-                plotted = errors.get(row["name"])
-                cells.append(f"{plotted[0]:.0%} (at {plotted[1]})" if plotted else "-")
+                plotted = row.get("plotted")
+                cells.append(f"{plotted[0]:.0%} (at {plotted[1]:.0f} s)" if plotted else "-")
                 add(f"| `{row['name']}`{' (calibrated on)' if row['calibrated_on'] else ''} | " + " | ".join(cells)
                     + " |")
             add("")

@@ -21,17 +21,15 @@ import sys
 import time
 from dataclasses import dataclass, field
 from importlib import metadata
-from pathlib import Path
 from typing import Callable
 
 from tqdm import tqdm
 
 from experiments.errors import UserError
 from experiments.experiment import Experiment
-from experiments.records import RunFolder, write_json
+from experiments.records import RunFolder, as_json, write_json
 
 PACKAGES = ("mujoco", "numpy", "numba", "trimesh", "opencv-python-headless", "imageio", "matplotlib", "tqdm", "ray")
-SIMULATORS = ("3d", "pfsm")
 
 
 @dataclass(frozen=True)
@@ -104,7 +102,8 @@ class Configuration:
     extra: dict = field(default_factory=dict)
     failures: list[str] = field(default_factory=list)
     wall_time_s: float = 0.0
-    _results: dict = field(default_factory=dict)
+    _started: float = 0.0
+    _records: object = None  # the PFSM's records once in (a 3D replication's live in its folder)
 
     def description(self) -> dict:
         """What must match for a folder's records to belong to this configuration."""
@@ -123,7 +122,7 @@ class Configuration:
             existing = self.folder.metadata()
         except UserError as error:
             raise UserError(f"{error}; choose another output folder")
-        mine = _plain(self.description())
+        mine = as_json(self.description())
         theirs = {key: existing.get(key) for key in mine}
         if theirs != mine:
             differ = [k for k in mine if theirs.get(k) != mine[k]]
@@ -165,12 +164,12 @@ class Configuration:
             from experiments.runner.macro import save_pfsm
 
             save_pfsm(self.folder, result)
-        self._results[task.replication] = result
+            self._records = result
 
     def complete(self, backend: str, jobs: int, interrupted: bool) -> None:
         """Write the folder's run.json with the status, and make its figures when it is finished."""
-        self.wall_time_s = time.perf_counter() - getattr(self, "_started", time.perf_counter())
-        done = len(self.folder.done_replications()) if self.simulator == "3d" else int(bool(self._results))
+        self.wall_time_s = time.perf_counter() - self._started if self._started else 0.0
+        done = len(self.folder.done_replications()) if self.simulator == "3d" else int(self._records is not None)
         expected = self.experiment.replications if self.simulator == "3d" else 1
         status = "finished" if done == expected else ("interrupted" if interrupted else "failed")
         summary = summarise(self)
@@ -194,15 +193,6 @@ class Configuration:
         content["backend"] = backend
         content["jobs"] = jobs
         return {**content, **self.extra}
-
-
-def _plain(content):
-    """JSON's view of a value (tuples as lists), to compare with what a run.json holds."""
-    import json
-
-    from experiments.records import _json_default
-
-    return json.loads(json.dumps(content, default=_json_default))
 
 
 def versions() -> dict:
@@ -236,7 +226,7 @@ def summarise(configuration: Configuration) -> dict:
                 "replication_wall_time_s": [r["wall_time_s"] for r in reps],
                 "discrimination_decisions": [r["discrimination_decisions"] for r in reps],
                 "behaviour_share": [r["behaviour_share"] for r in reps]}
-    records = configuration._results.get(None)
+    records = configuration._records
     if records is None:
         return {"replications_done": 0}
     from experiments.runner.macro import duration_and_replications

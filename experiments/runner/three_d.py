@@ -33,14 +33,13 @@ from typing import Callable
 import numpy as np
 
 from controllers.clustering import ClusteringController
-from experiments.experiment import TICK, Experiment
+from experiments.experiment import Experiment
 from experiments.records import (DONE_MARKER, ENCOUNTER_COLUMNS, OCCUPANCY_COLUMNS, TIMESERIES_COLUMNS, RunFolder,
                                  write_csv, write_json)
 from mjsim.clusters import held_up, measure, seed_centres
 from mjsim.simulation import SENSING_PERIOD, Simulation
 from mjsim.world import WorldConfig, build_world
 
-assert abs(TICK - SENSING_PERIOD) < 1e-12, "experiments.experiment.TICK must be the sensing period"
 
 REACH = 0.04  # m from the robot's front to the nearest seed's centre: that seed is the one found
 FRONT = 0.045  # m ahead of the robot's centre: its front (27.5 mm) and the gap a discrimination ends at
@@ -298,8 +297,8 @@ def save_replication(folder: RunFolder, experiment: Experiment, rep: Replication
 
 def load_poses(folder: RunFolder, index: int) -> tuple[np.ndarray, np.ndarray]:
     """(times, qpos) recorded for replication ``index``."""
-    with np.load(folder.replication_dir(index) / "poses.npz") as poses:
-        return poses["time_s"], poses["qpos"]
+    record = load_pose_record(folder, index)
+    return record.times, record.qpos
 
 
 @dataclass(frozen=True)
