@@ -9,8 +9,11 @@ renderer, or ``PlanScale`` for a photograph whose scale is given). It finds the 
    the picture is *in a gripper*, in its fingers' grasp or under its arm, and is left out: a camera cannot
    make it out well, nor tell a seed held up from one on the floor;
 3. each blob of seed pixels is split into seeds by the peaks of its distance transform (its local maxima
-   at least ``CORE`` of a seed's radius from the blob's edge): touching seeds share a blob but not a peak.
-   A single peak is a standing seed seen from above (a disc), a ridge a seed lying on its side (a bar);
+   at least ``CORE`` of a seed's radius from the blob's edge): touching seeds share a blob but not a peak,
+   while peaks joined by a crest that stays high are one seed. A single peak is a standing seed seen from
+   above (a disc), a ridge a seed lying on its side (a bar). Each seed owns the blob's pixels nearer its
+   peaks than any other's (within a radius), and step 2 looks at those only: a seed on the floor that
+   touches one held in a gripper is not taken for it;
 4. each peak's centroid is taken back to the arena through the projection, at the height of the seed's top
    as seen (25 mm standing, 16 mm lying), which is its centre's x and y.
 
@@ -28,6 +31,7 @@ import numpy as np
 from mjsim.clusters import DEFAULT_CLUSTER_DISTANCE, cluster_labels
 
 CORE = 0.5  # of a seed's radius: a core is the part of a blob at least this far inside it
+RIDGE = 0.9  # of the lower peak: a crest this high all the way between two peaks makes them one seed
 SEED_HUE_DEG = (15.0, 70.0)  # wood, from its shaded sides to its top lit from above
 SEED_MIN_SATURATION = 0.2  # the floor and the walls are grey: under 0.1
 SEED_MIN_VALUE = 0.2
@@ -150,11 +154,12 @@ def find_seeds(image: np.ndarray, projection, half_side: float, seed_radius: flo
         x0, y0 = max(0, x - TOUCH_PX - 1), max(0, y - TOUCH_PX - 1)
         x1, y1 = min(width, x + w + TOUCH_PX + 1), min(height, y + h + TOUCH_PX + 1)
         blob = (blobs[y0:y1, x0:x1] == b).astype(np.uint8)
-        for core in _peaks(blob, radius_px):
+        cores = _peaks(blob, radius_px)
+        for core, region in zip(cores, _seed_regions(blob, cores, radius_px)):
             ys, xs = np.nonzero(core)
             lying = _elongation(xs, ys) >= LYING_ELONGATION
             u, v = xs.mean() + x0, ys.mean() + y0
-            if _touches(near_gripper[y0:y1, x0:x1], blob, core, radius_px):
+            if np.count_nonzero(region & near_gripper[y0:y1, x0:x1]) >= 3:  # in a gripper's grasp or under its arm
                 in_grippers += 1
                 continue
             point = projection.to_plane(np.array([[u, v]]), LYING_TOP if lying else STANDING_TOP)[0]
@@ -165,7 +170,9 @@ def find_seeds(image: np.ndarray, projection, half_side: float, seed_radius: flo
 def _peaks(blob: np.ndarray, radius_px: float) -> list[np.ndarray]:
     """The seeds of a blob: the groups of its distance transform's local maxima at least ``CORE`` of a
     radius inside it. A standing seed seen from above has one peak, a lying seed one ridge; seeds that touch
-    or overlap in the view (one leaning on another) have one each, while their centres are a radius apart."""
+    or overlap in the view (one leaning on another) have one each, while their centres are a radius apart.
+    Two groups joined by a crest that stays high all the way (``RIDGE`` of the lower peak) are one seed: a
+    lying seed's ridge broken where a neighbour touches it."""
     import cv2
 
     distance = cv2.distanceTransform(blob, cv2.DIST_L2, 5)
@@ -174,7 +181,34 @@ def _peaks(blob: np.ndarray, radius_px: float) -> list[np.ndarray]:
         & (distance >= CORE * radius_px)
     joined = cv2.dilate(crest.astype(np.uint8), np.ones((3, 3), np.uint8), iterations=max(1, int(0.25 * radius_px)))
     count, groups = cv2.connectedComponents(joined, connectivity=8)
-    return [(groups == k) & crest for k in range(1, count)]
+    cores = [(groups == k) & crest for k in range(1, count)]
+    tops = []
+    for core in cores:
+        ys, xs = np.nonzero(core)
+        best = int(np.argmax(distance[ys, xs]))
+        tops.append((xs[best], ys[best], distance[ys[best], xs[best]]))
+    owner = list(range(len(cores)))
+
+    def root(i):
+        while owner[i] != i:
+            i = owner[i]
+        return i
+
+    for i in range(len(cores)):
+        for j in range(i + 1, len(cores)):
+            (xi, yi, di), (xj, yj, dj) = tops[i], tops[j]
+            length = math.hypot(xj - xi, yj - yi)
+            if length > 2 * radius_px:
+                continue
+            steps = np.linspace(0.0, 1.0, max(2, int(length) + 1))
+            along = distance[np.round(yi + steps * (yj - yi)).astype(int), np.round(xi + steps * (xj - xi)).astype(int)]
+            if along.min() >= RIDGE * min(di, dj):
+                owner[root(j)] = root(i)
+    merged: dict[int, np.ndarray] = {}
+    for i, core in enumerate(cores):
+        r = root(i)
+        merged[r] = merged[r] | core if r in merged else core
+    return list(merged.values())
 
 
 def _elongation(xs: np.ndarray, ys: np.ndarray) -> float:
@@ -185,18 +219,22 @@ def _elongation(xs: np.ndarray, ys: np.ndarray) -> float:
     return float(math.sqrt(max(eigen[1], 1e-9) / max(eigen[0], 0.25)))
 
 
-def _seed_region(blob: np.ndarray, core: np.ndarray, radius_px: float) -> np.ndarray:
-    """The seed's own pixels: the blob within a radius of its core."""
+def _seed_regions(blob: np.ndarray, cores: list[np.ndarray], radius_px: float) -> list[np.ndarray]:
+    """Each seed's own pixels: those of the blob nearer its core than any other's, and within a radius of it
+    (a seed that touches another, or one held up above it, keeps to its own pixels)."""
     import cv2
 
-    grown = cv2.dilate(core.astype(np.uint8), np.ones((3, 3), np.uint8), iterations=max(1, int(radius_px)))
-    return (grown > 0) & (blob > 0)
-
-
-def _touches(near_gripper: np.ndarray, blob: np.ndarray, core: np.ndarray, radius_px: float) -> bool:
-    """The seed of this core touches a gripper in the picture (``near_gripper``: the pixels within
-    ``TOUCH_PX`` of one): it is in the fingers' grasp or under the arm."""
-    return bool(np.count_nonzero(_seed_region(blob, core, radius_px) & near_gripper) >= 3)
+    marks = np.zeros(blob.shape, np.int32)
+    for k, core in enumerate(cores, start=1):
+        marks[core] = k
+    distance, nearest = cv2.distanceTransformWithLabels((marks == 0).astype(np.uint8), cv2.DIST_L2, 5,
+                                                        labelType=cv2.DIST_LABEL_PIXEL)
+    # each label is one zero pixel of the input, that is one core pixel: back to the core it belongs to
+    core_of_label = np.zeros(int(nearest.max()) + 1, np.int32)
+    ys, xs = np.nonzero(marks)
+    core_of_label[nearest[ys, xs]] = marks[ys, xs]
+    owner = core_of_label[nearest]
+    return [(owner == k) & (blob > 0) & (distance <= radius_px) for k in range(1, len(cores) + 1)]
 
 
 def measure(image: np.ndarray, projection, half_side: float, distance: float = DEFAULT_CLUSTER_DISTANCE,

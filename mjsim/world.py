@@ -161,7 +161,8 @@ def _add_arena(spec: mujoco.MjSpec, side: float) -> None:
                      rgb2=[0.55, 0.57, 0.6], width=256, height=256)
     spec.add_material(name="table", rgba=[0.42, 0.33, 0.25, 1], specular=0.1, shininess=0.2)
     world.add_geom(name="table", type=mujoco.mjtGeom.mjGEOM_BOX, size=[3 * side, 3 * side, 0.01],
-                   pos=[0, 0, -0.0105], material="table", contype=0, conaffinity=0, group=2)
+                   pos=[0, 0, -0.0105], material="table", contype=0, conaffinity=0, group=2,
+                   castshadow=False)  # beyond the key light's shadow map it would shade itself in dots
     half = side / 2 + WALL_THICKNESS / 2
     long = side / 2 + WALL_THICKNESS
     for name, pos, size in (
@@ -262,7 +263,13 @@ def build_world(config: WorldConfig, rng: np.random.Generator | None = None) -> 
     spec.option.enableflags |= mujoco.mjtEnableBit.mjENBL_SLEEP
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 1280
-    spec.visual.quality.shadowsize = 1024  # the photo view's soft shadows; the plan view turns them off
+    # The photo view's shadows (the plan view turns them off): the key light's shadow map spans +/- 0.6 of the
+    # arena's side across the light, the arena and its walls' shadows with little to spare, so 512 texels
+    # draw them as finely as 1024 over the default span (+/- the side), and for less. Every light is
+    # directional, so a cylinder's sides light the same whatever their stacks: two stacks cost less.
+    spec.visual.quality.shadowsize = 512
+    spec.visual.map.shadowclip = 0.6
+    spec.visual.quality.numstacks = 2
     spec.visual.quality.offsamples = 0
     spec.visual.headlight.ambient = [0.25, 0.25, 0.25]
     spec.visual.headlight.diffuse = [0.15, 0.15, 0.15]

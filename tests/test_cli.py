@@ -155,6 +155,8 @@ def test_render_and_measure_a_finished_run_and_refuse_what_is_not_one(tmp_path):
                         "seeds_hidden,mean_cluster_size")
     assert len(lines) == 1 + 4
     assert (run / "vision.png").stat().st_size > 1000
+    summary = json.loads((run / "vision.json").read_text())
+    assert summary["moments"] == 4 and 0.0 <= summary["count_right"] <= 1.0
     pfsm = tmp_path / "pfsm"
     assert khepera("pfsm", "--duration", "10", "--out", str(pfsm)).returncode == 0
     assert_one_sentence(khepera("render", str(pfsm)))

@@ -112,6 +112,29 @@ def test_the_vision_finds_every_seed_laid_out_by_hand(layout):
         assert seen.seeds[nearest].lying == lying, (layout, i)
 
 
+#: Seeds as a reference run left them at 750 s (replication 0): a lying seed with a standing one against its
+#: side, whose blob once showed two ridges, so the lying seed was counted twice. Free joints' qpos.
+AGAINST_A_LYING_SEED = [[0.03212, -0.30975, 0.00797, 0.33279, 0.50329, -0.49669, -0.6239],
+                        [0.02053, -0.28953, 0.0, 0.71389, 0.0, 0.0, -0.70025]]
+
+
+def test_a_lying_seed_touched_on_its_side_is_one_seed():
+    world = world_of(robots=1, seeds=2)
+    world.place_robot(0, -0.2, 0.25, math.pi)
+    model, data = world.model, world.data
+    for i, pose in enumerate(AGAINST_A_LYING_SEED):
+        adr = model.jnt_qposadr[model.body_jntadr[world.seed_body_ids[i]]]
+        data.qpos[adr:adr + 7] = pose
+    mujoco.mj_forward(model, data)
+    camera = render.ArenaView(world, "top", size=(1280, 1280))
+    try:
+        seen = vision.measure(camera.render(), camera.camera(), world.half_side)
+    finally:
+        camera.close()
+    assert sorted(s.lying for s in seen.seeds) == [False, True]
+    assert seen.n_clusters == 1
+
+
 def test_a_seed_held_in_a_gripper_is_not_counted():
     world = world_of(robots=1, seeds=2)
     from experiments.studies.grip_creep import grip_a_seed
@@ -138,3 +161,18 @@ def test_a_photograph_from_above_measures_with_its_scale():
         cv2.circle(image, (int(round(u)), int(round(v))), 8, (230, 180, 110), -1)
     seen = vision.measure(image, scale, half_side=0.29)
     assert len(seen.seeds) == 3 and seen.n_clusters == 2
+
+
+def test_the_vision_summary_compares_with_all_seeds_and_with_those_in_sight():
+    from experiments.studies.vision_check import Moment, summarise
+
+    # replication, time, seen, clusters seen, size seen, on the floor, hidden, size, size of those in sight, covered
+    moments = [Moment(0, 0.0, 20, 10, 2.0, 20, 0, 2.0, 2.0, 0),  # all seen
+               Moment(0, 10.0, 19, 10, 1.9, 20, 1, 1.92, 1.9, 1),  # one covered: right, 1 % off the whole
+               Moment(0, 20.0, 18, 10, 1.8, 20, 1, 2.0, 1.9, 0)]  # one at a gripper, and one more missed
+    summary = summarise(moments)
+    assert summary["count_right"] == pytest.approx(2 / 3)
+    assert summary["size_within_5_percent"] == pytest.approx(2 / 3)  # 0 %, 1 %, 10 % off
+    assert summary["size_within_5_percent_of_visible"] == pytest.approx(2 / 3)  # 0 %, 0 %, 5.3 % off
+    assert summary["moments_with_hidden_seeds"] == pytest.approx(2 / 3)
+    assert summary["moments_with_covered_seeds"] == pytest.approx(1 / 3)

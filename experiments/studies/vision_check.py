@@ -11,8 +11,11 @@ same moment:
   under the arm, where a picture cannot tell it from a seed held up;
 - ``mean_cluster_size``: the ground truth's, from ``timeseries.csv``.
 
-The vision finds a seed "seen"; it is right at a moment when it sees as many seeds as lie on the floor and
-are not hidden.
+The vision is right at a moment when it sees as many seeds as lie on the floor and are not hidden. Its mean
+cluster size is compared with the ground truth's twice: with all the seeds on the floor (``timeseries.csv``),
+which no camera above can match while a robot covers a seed, and with the seeds it can see (the ground truth's
+cluster rule applied to the true centres of the seeds not hidden), which measures the vision itself. The
+summary (``vision.json``) gives both, and how often a seed is hidden, and more than half covered.
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from experiments.records import RunFolder, write_csv
+from experiments.records import RunFolder, write_csv, write_json
 
 COLUMNS = ["replication", "time_s", "seeds_seen", "clusters_seen", "mean_cluster_size_seen", "seeds_on_floor",
            "seeds_hidden", "mean_cluster_size"]
@@ -42,6 +45,8 @@ class Moment:
     seeds_on_floor: int
     seeds_hidden: int
     mean_cluster_size: float
+    mean_cluster_size_visible: float  # the ground truth's, over the seeds not hidden
+    seeds_covered: int  # of the hidden: those less than VISIBLE in sight
 
     def row(self) -> list:
         return [self.replication, self.time_s, self.seeds_seen, self.clusters_seen, self.mean_cluster_size_seen,
@@ -51,11 +56,11 @@ class Moment:
     def count_right(self) -> bool:
         return self.seeds_seen == self.seeds_on_floor - self.seeds_hidden
 
-    @property
-    def size_error(self) -> float:
-        if not (math.isfinite(self.mean_cluster_size) and math.isfinite(self.mean_cluster_size_seen)):
+    def size_error(self, truth: float) -> float:
+        """The relative error of the mean cluster size seen against ``truth``; nan where either is."""
+        if not (math.isfinite(truth) and math.isfinite(self.mean_cluster_size_seen)):
             return float("nan")
-        return abs(self.mean_cluster_size_seen / self.mean_cluster_size - 1)
+        return abs(self.mean_cluster_size_seen / truth - 1)
 
 
 def part_geoms(world, bodies: tuple[str, ...]) -> np.ndarray:
@@ -65,8 +70,9 @@ def part_geoms(world, bodies: tuple[str, ...]) -> np.ndarray:
     return np.array([g for g in range(model.ngeom) if int(model.geom_bodyid[g]) in ids], dtype=int)
 
 
-def hidden_seeds(view, world, qpos, floor: np.ndarray) -> int:
-    """How many of the seeds on the floor (mask ``floor``) a camera above cannot make out (module docstring)."""
+def hidden_seeds(view, world, qpos, floor: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Which of the seeds on the floor (mask ``floor``) a camera above cannot make out (module docstring):
+    masks over all seeds of those hidden, and of those hidden because less than ``VISIBLE`` of them shows."""
     import cv2
 
     from mjsim.vision import TOUCH_PX
@@ -86,9 +92,9 @@ def hidden_seeds(view, world, qpos, floor: np.ndarray) -> int:
     visible = np.bincount(seen.ravel() + 1, minlength=size)[1:]
     unhidden = np.bincount(alone.ravel() + 1, minlength=size)[1:]
     touching = np.bincount(seen[near_gripper] + 1, minlength=size)[1:]
-    ids = world.seed_geom_ids[floor]
-    return int(np.count_nonzero((unhidden[ids] == 0) | (visible[ids] < VISIBLE * unhidden[ids])
-                                | (touching[ids] >= 3)))
+    ids = world.seed_geom_ids
+    covered = floor & ((unhidden[ids] == 0) | (visible[ids] < VISIBLE * unhidden[ids]))
+    return covered | (floor & (touching[ids] >= 3)), covered
 
 
 def measure_run(path: Path, every: float = 10.0, progress: bool | None = None) -> list[Moment]:
@@ -97,7 +103,7 @@ def measure_run(path: Path, every: float = 10.0, progress: bool | None = None) -
 
     from experiments.pictures import RunRecord
     from mjsim import render, vision
-    from mjsim.clusters import held_up
+    from mjsim.clusters import held_up, measure
 
     folder = RunFolder(path)
     first = RunRecord.open(path)
@@ -118,9 +124,13 @@ def measure_run(path: Path, every: float = 10.0, progress: bool | None = None) -
                                           record.experiment.cluster_distance, world.seed_radius)
                     centres = view.pose(qpos).geom_xpos[world.seed_geom_ids].copy()
                     floor = ~held_up(centres)
+                    hidden, covered = hidden_seeds(view, world, qpos, floor)
+                    visible = centres[floor & ~hidden]
                     moments.append(Moment(replication, float(t), len(seen.seeds), seen.n_clusters,
-                                          seen.mean_cluster_size, int(floor.sum()),
-                                          hidden_seeds(view, world, qpos, floor), record.mean_size(t)))
+                                          seen.mean_cluster_size, int(floor.sum()), int(hidden.sum()),
+                                          record.mean_size(t),
+                                          measure(visible, record.experiment.cluster_distance).mean_cluster_size,
+                                          int(covered.sum())))
                     bar.update(1)
             finally:
                 view.close()
@@ -129,19 +139,30 @@ def measure_run(path: Path, every: float = 10.0, progress: bool | None = None) -
     return moments
 
 
+def summarise(moments: list[Moment]) -> dict:
+    """The shares of ``moments`` (a non-empty list) where the vision was right, and where seeds were hidden."""
+    def within(truths) -> float:
+        errors = np.array([m.size_error(t) for m, t in zip(moments, truths)])
+        finite = errors[np.isfinite(errors)]
+        return float(np.mean(finite <= 0.05)) if len(finite) else float("nan")
+
+    return {"moments": len(moments),
+            "count_right": float(np.mean([m.count_right for m in moments])),
+            "size_within_5_percent": within([m.mean_cluster_size for m in moments]),
+            "size_within_5_percent_of_visible": within([m.mean_cluster_size_visible for m in moments]),
+            "moments_with_hidden_seeds": float(np.mean([m.seeds_hidden > 0 for m in moments])),
+            "moments_with_covered_seeds": float(np.mean([m.seeds_covered > 0 for m in moments])),
+            "hidden_seeds_per_moment": float(np.mean([m.seeds_hidden for m in moments]))}
+
+
 def write(path: Path, moments: list[Moment]) -> dict:
-    """``timeseries_vision.csv`` and ``vision.png`` in ``path``; returns the summary."""
+    """``timeseries_vision.csv``, ``vision.json`` (the summary) and ``vision.png`` in ``path``; returns the
+    summary."""
     from experiments import plotting
 
     write_csv(path / "timeseries_vision.csv", COLUMNS, [m.row() for m in moments])
-    counts = [m.count_right for m in moments]
-    errors = np.array([m.size_error for m in moments])
-    finite = errors[np.isfinite(errors)]
-    summary = {"moments": len(moments), "count_right": float(np.mean(counts)) if counts else float("nan"),
-               "size_within_5_percent": float(np.mean(finite <= 0.05)) if len(finite) else float("nan"),
-               "moments_with_hidden_seeds": float(np.mean([m.seeds_hidden > 0 for m in moments]))
-               if moments else float("nan"),
-               "hidden_seeds_per_moment": float(np.mean([m.seeds_hidden for m in moments])) if moments else 0.0}
+    summary = summarise(moments)
+    write_json(path / "vision.json", summary)
     plt = plotting.pyplot()
     fig, ax = plt.subplots(figsize=(7, 4.5))
     for r in sorted({m.replication for m in moments}):
@@ -152,8 +173,10 @@ def write(path: Path, moments: list[Moment]) -> dict:
                 label="measured from the plan view" if r == 0 else None)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("mean cluster size (seeds)")
-    ax.set_title(f"Clusters from pictures: seed count right in {summary['count_right']:.1%} of moments, "
-                 f"size within 5 % in {summary['size_within_5_percent']:.1%}", fontsize=9)
+    ax.set_title(f"Clusters from pictures: seed count right in {summary['count_right']:.1%} of moments; size within "
+                 f"5 % in {summary['size_within_5_percent']:.1%}\n(of the seeds it can see: "
+                 f"{summary['size_within_5_percent_of_visible']:.1%}; a seed hidden in "
+                 f"{summary['moments_with_hidden_seeds']:.1%})", fontsize=9)
     ax.set_ylim(bottom=0)
     ax.grid(alpha=0.3)
     ax.legend(loc="upper left")
