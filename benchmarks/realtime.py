@@ -2,11 +2,12 @@
 
 For 3 robots and 20 seeds in the 80 cm arena and 10 robots and 40 seeds in the 113 cm arena: physics at
 the world's timestep, IR at 20 ms, and a trivial controller (drive straight, turn away from what the IR
-sees) on every robot, sensing and deciding on a second thread as ``khepera run`` does where it has a core
-to spare (``--one-thread``: not); then the same world stepped with physics alone. Prints both real-time
-factors and the ratio of the full cost to the cost of physics alone.
+sees) on every robot, sensing and deciding as ``khepera run`` does where it has a core to spare (on a
+second thread where that is faster: ``--threads auto``), or on one thread, or always on two; then the same
+world stepped with physics alone. Prints both real-time factors and the ratio of the full cost to the cost
+of physics alone.
 
-    python benchmarks/realtime.py [--seconds 30] [--one-thread]
+    python benchmarks/realtime.py [--seconds 30] [--threads auto|one|two]
 """
 
 import argparse
@@ -30,7 +31,10 @@ class Wander:
             robot.set_speed(10, 10)
 
 
-def measure(robots: int, seeds: int, arena: float, seconds: float, threaded: bool) -> dict:
+THREADS = {"one": False, "two": True, "auto": "auto"}  # mjsim.Simulation's ``threaded``
+
+
+def measure(robots: int, seeds: int, arena: float, seconds: float, threaded: bool | str) -> dict:
     world = build_world(WorldConfig(arena=arena, robots=robots, seeds=seeds, seed=1))
     sim = Simulation(world, np.random.default_rng(1), [Wander() for _ in range(robots)], threaded=threaded)
     sim.run(1.0)  # let the seeds settle and go to sleep
@@ -48,10 +52,11 @@ def measure(robots: int, seeds: int, arena: float, seconds: float, threaded: boo
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=30.0, help="simulated seconds per world")
-    parser.add_argument("--one-thread", action="store_true", help="sense and decide on the physics' thread")
+    parser.add_argument("--threads", choices=list(THREADS), default="auto",
+                        help="sense and decide where faster (default), on the physics' thread, or on a second one")
     args = parser.parse_args()
     for robots, seeds, arena, target in ((3, 20, 0.8, 100), (10, 40, 1.13, 30)):
-        r = measure(robots, seeds, arena, args.seconds, threaded=not args.one_thread)
+        r = measure(robots, seeds, arena, args.seconds, threaded=THREADS[args.threads])
         print(f"{robots:2d} robots, {seeds} seeds, {arena} m arena, {r['timestep'] * 1000:g} ms steps: "
               f"{r['full']:6.1f}x real time with IR and controllers (target {target}x), "
               f"{r['physics']:6.1f}x physics alone, cost ratio full/physics {r['ratio']:.2f}, "

@@ -2,14 +2,15 @@
 shared and noisy).
 
 Runs replication 0 of an experiment (default: the reference setting) as ``khepera run`` does, IR, the
-clustering controller, the encounter log and the records included, on one thread or with its second
-thread, and records the commands applied at every tick. Then replays that trajectory with physics alone
+clustering controller, the encounter log and the records included, on one thread, on two, or as
+``khepera run`` does on this machine (``--threads auto``: a second thread where it is faster), and records
+the commands applied at every tick. Then replays that trajectory with physics alone
 (``mj_step`` from a copy of the start state, with the recorded commands) and checks that it ends in the
 same state, bit for bit. It times them in the order full, physics, physics, full, so that a drift in the
 machine's speed falls on both alike. Prints the wall time of each, their ratio, the real-time factors,
 and what they make for the default run's 1200 s.
 
-    python benchmarks/run_vs_physics.py [--seconds 120] [--robots 3 --seeds 20 --arena 0.8] [--threaded]
+    python benchmarks/run_vs_physics.py [--seconds 120] [--robots 3 --seeds 20 --arena 0.8] [--threads one|two|auto]
 """
 
 import argparse
@@ -23,7 +24,10 @@ from experiments.experiment import Experiment
 from experiments.runner import three_d
 
 
-def run_full(experiment: Experiment, threaded: bool):
+THREADS = {"one": False, "two": True, "auto": "auto"}  # mjsim.Simulation's ``threaded``
+
+
+def run_full(experiment: Experiment, threaded: bool | str):
     """The replication as ``khepera run`` runs it: (wall time, result, start state, commands of each tick)."""
     recorded, starts = [], []
     real_tick = three_d.Simulation.tick
@@ -65,21 +69,23 @@ def main():
     parser.add_argument("--robots", type=int, default=3)
     parser.add_argument("--seeds", type=int, default=20)
     parser.add_argument("--arena", type=float, default=0.8)
-    parser.add_argument("--threaded", action="store_true", help="sense and decide on a second thread")
+    parser.add_argument("--threads", choices=list(THREADS), default="one",
+                        help="sense and decide on the physics' thread, on a second one, or where faster (default one)")
     args = parser.parse_args()
+    threaded = THREADS[args.threads]
     experiment = Experiment(robots=args.robots, seeds=args.seeds, arena=args.arena, duration=args.seconds)
-    run_full(Experiment(robots=1, seeds=1, duration=1), args.threaded)  # compiled code loaded once
+    run_full(Experiment(robots=1, seeds=1, duration=1), threaded)  # compiled code loaded once
     # full, physics, physics, full: a drift in the machine's speed falls on both alike
-    full_a, result, start, recorded = run_full(experiment, args.threaded)
+    full_a, result, start, recorded = run_full(experiment, threaded)
     model = result.world.model
     physics_a, qpos = replay(model, start, recorded)
     physics_b, _ = replay(model, start, recorded)
-    full_b, _, _, _ = run_full(experiment, args.threaded)
+    full_b, _, _, _ = run_full(experiment, threaded)
     full, physics = (full_a + full_b) / 2, (physics_a + physics_b) / 2
     same = np.array_equal(qpos, result.world.data.qpos)
     scale = 1200.0 / args.seconds
     print(f"{args.robots} robots, {args.seeds} seeds, {args.arena} m, {args.seconds:g} simulated s, "
-          f"{'two threads' if args.threaded else 'one thread'}:")
+          f"threads: {args.threads}:")
     print(f"  khepera run's loop {full:6.2f} s ({full_a:.2f}, {full_b:.2f}): {args.seconds / full:6.1f}x real time, "
           f"{full * scale:5.1f} s for 1200 s")
     print(f"  physics alone      {physics:6.2f} s ({physics_a:.2f}, {physics_b:.2f}): "

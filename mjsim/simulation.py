@@ -6,12 +6,14 @@ frozen there. Its controller decides from them while the physics moves the world
 under the commands decided at the tick before; the new commands take effect at the start of the next
 tick. So a robot acts on what it sensed one sensing period (20 ms) earlier, as the real robot acts on the
 last completed sensing cycle. The physics and the sensing with the controllers can therefore run on two
-threads (``threaded``); the result is the same, bit for bit, on one.
+threads (``threaded``); the result is the same, bit for bit, on one. Whether two threads are faster depends
+on the machine (``ThreadChoice``): ``threaded="auto"`` times both ways as it goes and keeps the faster.
 """
 
 from __future__ import annotations
 
 import math
+import time
 import weakref
 from concurrent.futures import ThreadPoolExecutor
 from typing import Callable, Sequence
@@ -44,6 +46,56 @@ class SensedState:
         self.time = float(data.time)
 
 
+class ThreadChoice:
+    """Which way a simulation ticks faster on this machine now: with the sensing and the controllers on a
+    second thread, or all on one.
+
+    A second thread hides the robots' work behind the physics, but handing it over and back wakes a thread
+    twice a tick; where waking is slow (a virtual machine's cores, say) that costs more than it hides. So
+    ``ticked`` is told how long each tick took, and the choice times a window of ``WINDOW`` ticks each way,
+    twice, at the start, then every ``RECHECK`` ticks once more each way (the load of a shared machine
+    changes), and keeps the faster way. The choice changes only the speed, never the trajectory.
+    """
+
+    WINDOW = 50  # ticks timed in a row: 1 s of simulated time
+    RECHECK = 3000  # ticks between checks: a simulated minute
+    MARGIN = 0.05  # the other way must be this much faster to be taken
+
+    def __init__(self):
+        self.threaded = True
+        self._plan = [True, False, True, False]  # the ways the next windows are timed
+        self._spent = {True: 0.0, False: 0.0}
+        self._windows = {True: 0, False: 0}
+        self._window = 0.0
+        self._count = 0
+        self._settled = 0  # ticks since the last choice
+
+    def ticked(self, seconds: float) -> None:
+        """A tick took ``seconds`` the way ``threaded`` says; the next tick goes the way it says then."""
+        if not self._plan:
+            self._settled += 1
+            if self._settled >= self.RECHECK:
+                self._plan = [not self.threaded, self.threaded]
+                self.threaded = self._plan[0]
+            return
+        self._window += seconds
+        self._count += 1
+        if self._count < self.WINDOW:
+            return
+        way = self._plan.pop(0)
+        self._spent[way] += self._window
+        self._windows[way] += 1
+        self._window, self._count = 0.0, 0
+        if self._plan:
+            self.threaded = self._plan[0]
+            return
+        pace = {w: self._spent[w] / self._windows[w] for w in (True, False)}
+        current = self.threaded
+        self.threaded = (not current) if pace[not current] < (1 - self.MARGIN) * pace[current] else current
+        self._spent, self._windows = {True: 0.0, False: 0.0}, {True: 0, False: 0}
+        self._settled = 0
+
+
 class Simulation:
     """A world with its robots' interfaces, IR sensors and (optionally) controllers.
 
@@ -55,13 +107,14 @@ class Simulation:
       control_period: seconds between controller calls, a whole multiple of the sensing period.
       ir_params: the IR model's parameters.
       nominal_ir: gain 1, no noise (calibration).
-      threaded: let the robots sense and decide on a second thread while the physics steps. It changes
-        the speed only; leave it off when other processes already keep every core busy.
+      threaded: let the robots sense and decide on a second thread while the physics steps (True), or
+        not (False), or time both as it goes and keep the faster ("auto", ``ThreadChoice``). It changes the
+        speed only; leave it off when other processes already keep every core busy.
     """
 
     def __init__(self, world, rng: np.random.Generator, controllers: Sequence | None = None,
                  control_period: float = SENSING_PERIOD, ir_params: IRParameters = IRParameters(),
-                 nominal_ir: bool = False, threaded: bool = False):
+                 nominal_ir: bool = False, threaded: bool | str = False):
         self.world = world
         self.model, self.data = world.model, world.data
         self.rng = rng
@@ -75,6 +128,9 @@ class Simulation:
         self.steps_per_tick = _whole_ratio(SENSING_PERIOD, self.model.opt.timestep, "sensing period", "timestep")
         self.ticks_per_control = _whole_ratio(control_period, SENSING_PERIOD, "control period", "sensing period")
         self.ticks = 0
+        if threaded not in (True, False, "auto"):
+            raise ValueError(f"threaded is True, False or 'auto', not {threaded!r}")
+        self.thread_choice = ThreadChoice() if threaded == "auto" else None
         self._deciding = None
         if threaded:
             self._deciding = ThreadPoolExecutor(1, thread_name_prefix="sensing")
@@ -104,9 +160,11 @@ class Simulation:
         robot senses the world as it was at the start of the period and, at their period, the
         controllers decide the commands of the next tick.
         """
+        choice = self.thread_choice
+        started = time.perf_counter() if choice is not None else 0.0
         np.copyto(self.data.ctrl, self._commands)
         self.sensed.take(self.data)
-        if self._deciding is None:
+        if self._deciding is None or (choice is not None and not choice.threaded):
             self._step_physics()
             self._sense_and_decide()
         else:
@@ -116,6 +174,8 @@ class Simulation:
             finally:
                 deciding.result()
         self.ticks += 1
+        if choice is not None:
+            choice.ticked(time.perf_counter() - started)
 
     def _sense_and_decide(self) -> None:
         """The robots' IR counts from the frozen state, then (at their period) the controllers' step."""

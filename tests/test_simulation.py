@@ -8,7 +8,7 @@ import numpy as np
 from controllers.clustering import ClusteringController
 from mjsim import WorldConfig, build_world
 from mjsim.khepera import Khepera
-from mjsim.simulation import Simulation
+from mjsim.simulation import Simulation, ThreadChoice
 
 
 def test_a_tick_ends_where_plain_steps_end_with_the_same_sensor_readings(rng):
@@ -50,9 +50,32 @@ def test_the_second_thread_changes_nothing_but_the_speed():
         world = build_world(WorldConfig(arena=0.6, robots=2, seeds=6, seed=8), rng)
         controllers = [ClusteringController(np.random.default_rng(i)) for i in range(2)]
         sim = Simulation(world, rng, controllers, threaded=threaded)
-        sim.run(8.0)
-        return world.data.qpos.copy(), [r.proximity() for r in sim.robots], [c.behaviour_name for c in controllers]
+        if threaded == "auto":  # change ways every few ticks
+            sim.thread_choice.WINDOW, sim.thread_choice.RECHECK = 3, 5
+        ways = set()
+        for _ in range(400):
+            ways.add(sim.thread_choice.threaded if sim.thread_choice else threaded)
+            sim.tick()
+        return (world.data.qpos.copy(), [r.proximity() for r in sim.robots],
+                [c.behaviour_name for c in controllers]), ways
 
-    plain, threaded = run(False), run(True)
-    assert np.array_equal(plain[0], threaded[0])
-    assert plain[1:] == threaded[1:]
+    (plain, _), (threaded, _), (chosen, ways) = run(False), run(True), run("auto")
+    assert ways == {True, False}
+    for other in (threaded, chosen):
+        assert np.array_equal(plain[0], other[0])
+        assert plain[1:] == other[1:]
+
+
+def test_the_thread_choice_keeps_the_faster_way():
+    def choose(choice, seconds_threaded, seconds_plain, ticks):
+        for _ in range(ticks):
+            choice.ticked(seconds_threaded if choice.threaded else seconds_plain)
+        return choice.threaded
+
+    window = ThreadChoice.WINDOW
+    assert choose(ThreadChoice(), 1.0, 0.8, 4 * window) is False  # two threads slower: one
+    assert choose(ThreadChoice(), 0.97, 1.0, 4 * window) is False  # not 5 % faster: one
+    choice = ThreadChoice()
+    assert choose(choice, 0.8, 1.0, 4 * window) is True
+    assert choose(choice, 0.8, 1.0, ThreadChoice.RECHECK - 1) is True  # settled: nothing timed till the recheck
+    assert choose(choice, 1.0, 0.5, 1 + 2 * window) is False  # the machine changed: checked again, one

@@ -18,14 +18,14 @@ import numpy as np
 
 from experiments.diagnostics.common import parse_experiment, total_over_replications
 from experiments.experiment import Experiment
-from experiments.runner.three_d import cores_to_spare, replication_simulation
+from experiments.runner.three_d import second_thread, replication_simulation
 from mjsim.clusters import measure, seed_centres
 from mjsim.simulation import SENSING_PERIOD
 
 
 def cluster_budget(experiment: Experiment, index: int) -> collections.Counter:
     """Counts of (behaviour, change in the number of clusters) over one replication."""
-    sim = replication_simulation(experiment, index, threaded=cores_to_spare())
+    sim = replication_simulation(experiment, index, threaded=second_thread())
     world, controllers = sim.world, sim.controllers
     centres = seed_centres(world)
     clusters = measure(centres, experiment.cluster_distance).n_clusters

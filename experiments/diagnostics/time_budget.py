@@ -16,7 +16,7 @@ import sys
 
 from experiments.diagnostics.common import parse_experiment
 from experiments.experiment import Experiment
-from experiments.runner.three_d import cores_to_spare, replication_simulation
+from experiments.runner.three_d import second_thread, replication_simulation
 from mjsim.simulation import SENSING_PERIOD
 
 
@@ -28,7 +28,7 @@ def time_budget(experiment: Experiment, index: int
     over). An outcome is "picked up", "dropped" or "gave up while <behaviour>"; a seed decision still
     being played out at the end is not counted.
     """
-    sim = replication_simulation(experiment, index, threaded=cores_to_spare())
+    sim = replication_simulation(experiment, index, threaded=second_thread())
     time_in = collections.Counter()
     outcomes = collections.Counter()
     n = len(sim.controllers)

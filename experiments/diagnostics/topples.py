@@ -19,7 +19,7 @@ import numpy as np
 
 from experiments.diagnostics.common import parse_experiment
 from experiments.experiment import Experiment
-from experiments.runner.three_d import cores_to_spare, replication_simulation
+from experiments.runner.three_d import second_thread, replication_simulation
 from mjsim.clusters import held_up, seed_centres, seed_tilts
 from mjsim.simulation import SENSING_PERIOD
 
@@ -74,7 +74,7 @@ class ToppleWatch:
 
 def topples(experiment: Experiment, index: int) -> list[Topple]:
     """Every topple in replication ``index``."""
-    sim = replication_simulation(experiment, index, threaded=cores_to_spare())
+    sim = replication_simulation(experiment, index, threaded=second_thread())
     watch = ToppleWatch(sim.world, index)
     found = []
     for _ in range(int(round(experiment.duration / SENSING_PERIOD))):

@@ -64,7 +64,7 @@ class Task:
         return f"{self.label}: {self.simulator}, seed {self.experiment.seed}{where}"
 
 
-def execute(task: Task, progress: Callable[[float], None] | None = None, threaded: bool = False,
+def execute(task: Task, progress: Callable[[float], None] | None = None, threaded: bool | str = False,
             threads: int | None = None):
     """Run one task; returns its result (``three_d.Replication`` or ``pfsm.Records``)."""
     if task.simulator == "3d":

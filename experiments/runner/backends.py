@@ -40,7 +40,7 @@ def _describe(error: BaseException) -> str:
 
 def _in_process(tasks, advance, finished) -> None:
     from experiments.runner import execute
-    from experiments.runner.three_d import cores_to_spare
+    from experiments.runner.three_d import second_thread
 
     for task in tasks:
         reported = [0.0]
@@ -50,7 +50,7 @@ def _in_process(tasks, advance, finished) -> None:
             advance(task, seconds)
 
         try:
-            result = execute(task, progress, threaded=cores_to_spare(1))
+            result = execute(task, progress, threaded=second_thread(1))
         except KeyboardInterrupt:
             raise
         except Exception as error:  # a failing task is reported, the others go on
@@ -77,9 +77,9 @@ def _leave_interrupts_to_the_parent() -> None:
 
 
 def _processes(tasks, jobs: int, advance, finished) -> None:
-    from experiments.runner.three_d import cores_to_spare
+    from experiments.runner.three_d import second_thread
 
-    threaded = cores_to_spare(jobs)
+    threaded = second_thread(jobs)
     context = multiprocessing.get_context("spawn")
     with context.Manager() as manager:
         queue = manager.Queue()

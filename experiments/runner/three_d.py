@@ -75,9 +75,10 @@ class Replication:
                 "final": dict(zip(TIMESERIES_COLUMNS[2:], self.rows[-1][2:])) if self.rows else {}}
 
 
-def cores_to_spare(jobs: int = 1) -> bool:
-    """Whether ``jobs`` replications running at once can each have a second core (see ``threaded``)."""
-    return 2 * jobs <= (os.cpu_count() or 1)
+def second_thread(jobs: int = 1) -> bool | str:
+    """How a replication among ``jobs`` running at once should use threads (``mjsim.Simulation``'s
+    ``threaded``): "auto" (a second thread where it is faster) when each can have a second core, else one."""
+    return "auto" if 2 * jobs <= (os.cpu_count() or 1) else False
 
 
 def replication_seeds(experiment: Experiment) -> list[np.random.SeedSequence]:
@@ -95,11 +96,11 @@ def replication_world(experiment: Experiment, index: int):
     return build_world(config, rng), rng, robot_seqs
 
 
-def replication_simulation(experiment: Experiment, index: int, threaded: bool = False) -> Simulation:
+def replication_simulation(experiment: Experiment, index: int, threaded: bool | str = False) -> Simulation:
     """Replication ``index`` ready to run: its world, with the clustering controller on every robot.
 
-    ``threaded``: its robots sense and decide on a second thread while the physics steps
-    (``mjsim.Simulation``): faster, with the same result.
+    ``threaded``: its robots sense and decide on a second thread while the physics steps (True), or where
+    that is faster ("auto"; ``mjsim.Simulation``): the same result either way.
     """
     world, rng, robot_seqs = replication_world(experiment, index)
     params = experiment.controller_parameters()
@@ -209,7 +210,7 @@ class EncounterLog:
 
 
 def run_replication(experiment: Experiment, index: int, progress: Callable[[float], None] | None = None,
-                    keep_world: bool = False, threaded: bool = False) -> Replication:
+                    keep_world: bool = False, threaded: bool | str = False) -> Replication:
     """Simulate one replication; ``progress(seconds)`` is called every simulated second.
 
     ``threaded``: see ``replication_simulation``.
