@@ -5,7 +5,9 @@ its physics steps (``Simulation(threaded=True)``), one doing everything on one t
 turns of 5 simulated seconds, so that both see the same load on the machine; their trajectories are the
 same, bit for bit, and the script checks it. Prints each one's wall time per simulated second, the part
 of it spent in the physics' steps, the ratio, and what that makes for the 1200 s of the default run. On a
-machine whose two cores slow each other down, the physics is slower beside the second thread.
+machine whose two cores slow each other down, the physics is slower beside the second thread. First it
+times what a tick pays for the second thread whatever the work: handing a task that does nothing to the
+sensing thread and waiting for it (two thread wake-ups).
 
     python benchmarks/second_thread.py [--seconds 120]
 """
@@ -30,10 +32,27 @@ def timed(step, totals, key):
     return run
 
 
+def hand_off(trips: int = 2000) -> tuple[float, float]:
+    """Median and 90th percentile (s) of handing a task that does nothing to another thread and back."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(1) as other:
+        other.submit(int).result()
+        times = []
+        for _ in range(trips):
+            start = time.perf_counter()
+            other.submit(int).result()
+            times.append(time.perf_counter() - start)
+    return float(np.median(times)), float(np.percentile(times, 90))
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=120.0, help="simulated seconds for each copy")
     args = parser.parse_args()
+    median, p90 = hand_off()
+    print(f"hand-off to the second thread and back, doing nothing: median {median * 1e6:.0f} us, "
+          f"90th percentile {p90 * 1e6:.0f} us (every tick pays one: two thread wake-ups)")
     experiment = Experiment()
     sims = {threaded: replication_simulation(experiment, 0, threaded=threaded) for threaded in (False, True)}
     wall = {threaded: 0.0 for threaded in sims}
