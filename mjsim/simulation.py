@@ -54,7 +54,8 @@ class ThreadChoice:
     twice a tick; where waking is slow (a virtual machine's cores, say) that costs more than it hides. So
     ``ticked`` is told how long each tick took, and the choice times a window of ``WINDOW`` ticks each way,
     twice, at the start, then every ``RECHECK`` ticks once more each way (the load of a shared machine
-    changes), and keeps the faster way. The choice changes only the speed, never the trajectory.
+    changes). It keeps the way it goes (at the start, one thread) unless the other is ``MARGIN`` faster.
+    ``threaded`` is the way the next tick goes. The choice changes only the speed, never the trajectory.
     """
 
     WINDOW = 50  # ticks timed in a row: 1 s of simulated time

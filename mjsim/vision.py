@@ -159,7 +159,7 @@ def find_seeds(image: np.ndarray, projection, half_side: float, seed_radius: flo
             ys, xs = np.nonzero(core)
             lying = _elongation(xs, ys) >= LYING_ELONGATION
             u, v = xs.mean() + x0, ys.mean() + y0
-            if np.count_nonzero(region & near_gripper[y0:y1, x0:x1]) >= 3:  # in a gripper's grasp or under its arm
+            if np.count_nonzero(region & near_gripper[y0:y1, x0:x1]) >= 3:  # in a gripper's grasp, or under its arm
                 in_grippers += 1
                 continue
             point = projection.to_plane(np.array([[u, v]]), LYING_TOP if lying else STANDING_TOP)[0]
@@ -181,34 +181,31 @@ def _peaks(blob: np.ndarray, radius_px: float) -> list[np.ndarray]:
         & (distance >= CORE * radius_px)
     joined = cv2.dilate(crest.astype(np.uint8), np.ones((3, 3), np.uint8), iterations=max(1, int(0.25 * radius_px)))
     count, groups = cv2.connectedComponents(joined, connectivity=8)
-    cores = [(groups == k) & crest for k in range(1, count)]
+    return _join_ridges([(groups == k) & crest for k in range(1, count)], distance, radius_px)
+
+
+def _join_ridges(cores: list[np.ndarray], distance: np.ndarray, radius_px: float) -> list[np.ndarray]:
+    """``cores`` with any two whose peaks are within a diameter, and joined by a crest that stays at least
+    ``RIDGE`` of the lower peak all the way, merged into one."""
     tops = []
     for core in cores:
         ys, xs = np.nonzero(core)
         best = int(np.argmax(distance[ys, xs]))
         tops.append((xs[best], ys[best], distance[ys[best], xs[best]]))
-    owner = list(range(len(cores)))
-
-    def root(i):
-        while owner[i] != i:
-            i = owner[i]
-        return i
-
+    group = list(range(len(cores)))  # each core's seed, named by one of its cores
     for i in range(len(cores)):
         for j in range(i + 1, len(cores)):
             (xi, yi, di), (xj, yj, dj) = tops[i], tops[j]
             length = math.hypot(xj - xi, yj - yi)
-            if length > 2 * radius_px:
+            if length > 2 * radius_px or group[i] == group[j]:
                 continue
             steps = np.linspace(0.0, 1.0, max(2, int(length) + 1))
-            along = distance[np.round(yi + steps * (yj - yi)).astype(int), np.round(xi + steps * (xj - xi)).astype(int)]
-            if along.min() >= RIDGE * min(di, dj):
-                owner[root(j)] = root(i)
-    merged: dict[int, np.ndarray] = {}
-    for i, core in enumerate(cores):
-        r = root(i)
-        merged[r] = merged[r] | core if r in merged else core
-    return list(merged.values())
+            rows = np.round(yi + steps * (yj - yi)).astype(int)
+            columns = np.round(xi + steps * (xj - xi)).astype(int)
+            if distance[rows, columns].min() >= RIDGE * min(di, dj):
+                old = group[j]
+                group = [group[i] if g == old else g for g in group]
+    return [np.logical_or.reduce([core for core, g in zip(cores, group) if g == seed]) for seed in dict.fromkeys(group)]
 
 
 def _elongation(xs: np.ndarray, ys: np.ndarray) -> float:
