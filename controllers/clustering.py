@@ -161,8 +161,10 @@ class ClusteringController:
         """
         encoders = robot.encoders()
         if self._last_encoders is not None and self.behaviour_name != "avoiding deadlock":
-            moved = sum((a - b) * _sign(c) for a, b, c in zip(encoders, self._last_encoders, self._commanded))
-            expected = sum(abs(c) for c in self._commanded) * self.p.control_period * 100.0
+            (left, right), (last_left, last_right) = encoders, self._last_encoders
+            command_left, command_right = self._commanded
+            moved = (left - last_left) * _sign(command_left) + (right - last_right) * _sign(command_right)
+            expected = (abs(command_left) + abs(command_right)) * self.p.control_period * 100.0
             self._moved.append(moved)
             self._expected.append(expected)
             if (len(self._moved) == self._moved.maxlen and min(self._expected) > 0

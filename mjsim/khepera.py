@@ -85,20 +85,23 @@ class Khepera:
     def arm_position(self) -> int:
         return units.arm_angle_to_position(float(self._sensordata[self._arm_angle]))
 
+    # The reads and commands below take two or three numbers each, every tick for every robot: plain
+    # arithmetic on them costs a fraction of numpy's calls on arrays of two, for the same values.
     def fingers_closed(self) -> bool:
-        openings = self._sensordata[self._finger_openings]
-        return bool(np.mean(openings) < self._finger_middle)
+        data, (left, right) = self._sensordata, self._finger_openings
+        return bool((data[left] + data[right]) / 2 < self._finger_middle)
 
     def object_in_gripper(self) -> bool:
         """The beam from one pad reaches something nearer than the other pad."""
-        data = self._sensordata
-        far_pad = float(np.sum(data[self._finger_openings])) + self._barrier_start
+        data, (left, right) = self._sensordata, self._finger_openings
+        far_pad = float(data[left] + data[right]) + self._barrier_start
         distance = float(data[self._barrier])
         return 0.0 <= distance < far_pad - BARRIER_MARGIN
 
     # Commands ----------------------------------------------------------------------------------------
     def set_speed(self, left: int, right: int) -> None:
-        left, right = (max(-MAX_SPEED, min(MAX_SPEED, int(round(v)))) for v in (left, right))
+        left = max(-MAX_SPEED, min(MAX_SPEED, int(round(left))))
+        right = max(-MAX_SPEED, min(MAX_SPEED, int(round(right))))
         self._speed = (left, right)
         ctrl = self._ctrl
         ctrl[self._wheels[0]] = self.units.speed_to_wheel_rate(left)
@@ -109,9 +112,10 @@ class Khepera:
         return self._speed
 
     def set_arm_position(self, position: int) -> None:
-        position = int(np.clip(round(position), units.ARM_MIN, units.ARM_DOWN))
+        position = int(min(units.ARM_DOWN, max(units.ARM_MIN, round(position))))
         self._ctrl[self._arm] = units.arm_position_to_angle(position)
 
     def set_fingers(self, closed: bool) -> None:
         target = self._finger_closed if closed else self._finger_open
-        self._ctrl[self._fingers] = target
+        for finger in self._fingers:
+            self._ctrl[finger] = target
