@@ -28,6 +28,9 @@ FRONT = slice(0, 6)  # sensors 0 to 5
 CENTRAL = (2, 3)
 BACK = slice(6, 8)  # sensors 6 and 7
 PULSES_PER_MM = 12.0
+#: The names ``ClusteringController.behaviour_name`` takes: the behaviours of the subsumption layers.
+BEHAVIOURS = ("searching", "discriminating", "obstacle avoidance", "moving back", "picking up the seed",
+              "dropping the seed", "avoiding deadlock")
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ import numpy as np
 
 from experiments.errors import UserError
 from experiments.experiment import Experiment
-from experiments.records import RunFolder
+from experiments.records import RunFolder, last_at
 
 #: What a ring's colour says (RGB), and which recorded behaviours it stands for. Carrying wins over
 #: searching, avoiding and moving back: a robot carrying a seed is shown carrying.
@@ -94,9 +94,7 @@ class RunRecord:
         return interpolate_pose(self.world.model, self.poses.times, self.poses.qpos, t)
 
     def mean_size(self, t: float) -> float:
-        i = int(np.clip(np.searchsorted(self.series_times, t + 1e-9, side="right") - 1, 0,
-                        len(self.series_times) - 1))
-        return float(self.mean_cluster_size[i])
+        return float(self.mean_cluster_size[last_at(self.series_times, t)])
 
     def activities(self, t: float) -> list[int]:
         i = self.poses.at(t)

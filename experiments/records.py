@@ -42,6 +42,11 @@ def write_json(path: Path, content: dict) -> None:
     tmp.replace(path)
 
 
+def last_at(times: np.ndarray, t: float) -> int:
+    """The index of the last of the recorded ``times`` (sorted) at or before ``t``; the first before them."""
+    return int(np.clip(np.searchsorted(times, t + 1e-9, side="right") - 1, 0, len(times) - 1))
+
+
 def as_json(content):
     """What ``content`` reads as once written to JSON and read back (tuples as lists, numpy scalars as
     numbers): to compare with a ``run.json``."""

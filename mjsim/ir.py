@@ -98,16 +98,14 @@ def read_wall_table(path: Path = assets.WALL_RESPONSE_CSV) -> tuple[np.ndarray, 
 
 @dataclass(frozen=True)
 class WallResponse:
-    """Reading = clip(scale * (gain * E - threshold), 0, 1023), with E from ``Lobe``."""
+    """Reading = clip(scale * (gain * E - threshold), 0, 1023), with E from ``Lobe`` (computed for every
+    sensor by ``mjsim.raycast.read``)."""
 
     scale: float
     threshold: float
     offset_mm: float
     gain_log_sd: float
     rms_error: float  # counts, against the measured median over the fit range
-
-    def counts(self, irradiance: np.ndarray, gain: np.ndarray | float = 1.0) -> np.ndarray:
-        return np.clip(self.scale * (gain * irradiance - self.threshold), 0.0, MAX_COUNT)
 
     @classmethod
     def fit(cls, lobe: Lobe, path: Path = assets.WALL_RESPONSE_CSV) -> "WallResponse":
@@ -201,13 +199,6 @@ class IRSensors:
         raycast.cast(self._sensor_cams, frame.cam_xpos, frame.cam_xmat, self._sensor_local_dirs,
                      self._sensor_robot, *self._geom_args, frame.geom_xpos, frame.geom_xmat, MAX_RANGE,
                      self.hit_direction, self.hit_geom, self.hit_distance, self.hit_cosine)
-
-    def irradiance(self, frame=None) -> np.ndarray:
-        """The irradiances (n_robots, 8) of every sensor, from rays cast from ``frame`` (see ``cast``)."""
-        self.cast(frame)
-        raycast.irradiance(self.hit_geom, self.hit_distance, self.hit_cosine, self._sensor_weights,
-                           self._reflectance, self.response.offset_mm, self._irradiance)
-        return self._irradiance.reshape(self._cams.shape).copy()
 
     def read(self, frame=None) -> np.ndarray:
         """Counts (n_robots, 8) as the real sensors would report them in ``frame`` (see ``cast``):

@@ -82,7 +82,6 @@ class ArenaView:
         self.world, self.view = world, view
         self.camera_id = model.camera(name).id
         self.renderer = mujoco.Renderer(model, self.height, self.width)
-        self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = view == "photo"
         self.option = mujoco.MjvOption()
         self.option.flags[mujoco.mjtVisFlag.mjVIS_RANGEFINDER] = False  # the barrier's ray is no part of a picture
         self._data = mujoco.MjData(model)

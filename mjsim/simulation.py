@@ -63,37 +63,37 @@ class ThreadChoice:
     MARGIN = 0.05  # the other way must be this much faster to be taken
 
     def __init__(self):
-        self.threaded = True
+        self._kept = False  # the way chosen
         self._plan = [True, False, True, False]  # the ways the next windows are timed
-        self._spent = {True: 0.0, False: 0.0}
-        self._windows = {True: 0, False: 0}
+        self._timed = {True: [], False: []}  # the windows' times, each way
         self._window = 0.0
         self._count = 0
         self._settled = 0  # ticks since the last choice
 
+    @property
+    def threaded(self) -> bool:
+        """Whether the next tick goes on two threads."""
+        return self._plan[0] if self._plan else self._kept
+
     def ticked(self, seconds: float) -> None:
-        """A tick took ``seconds`` the way ``threaded`` says; the next tick goes the way it says then."""
+        """A tick took ``seconds`` the way ``threaded`` said."""
         if not self._plan:
             self._settled += 1
             if self._settled >= self.RECHECK:
-                self._plan = [not self.threaded, self.threaded]
-                self.threaded = self._plan[0]
+                self._plan = [not self._kept, self._kept]
             return
         self._window += seconds
         self._count += 1
         if self._count < self.WINDOW:
             return
-        way = self._plan.pop(0)
-        self._spent[way] += self._window
-        self._windows[way] += 1
+        self._timed[self._plan.pop(0)].append(self._window)
         self._window, self._count = 0.0, 0
         if self._plan:
-            self.threaded = self._plan[0]
             return
-        pace = {w: self._spent[w] / self._windows[w] for w in (True, False)}
-        current = self.threaded
-        self.threaded = (not current) if pace[not current] < (1 - self.MARGIN) * pace[current] else current
-        self._spent, self._windows = {True: 0.0, False: 0.0}, {True: 0, False: 0}
+        pace = {way: sum(times) / len(times) for way, times in self._timed.items()}
+        if pace[not self._kept] < (1 - self.MARGIN) * pace[self._kept]:
+            self._kept = not self._kept
+        self._timed = {True: [], False: []}
         self._settled = 0
 
 

@@ -14,8 +14,8 @@ def add_parser(commands) -> None:
     measure = commands.add_parser(
         "measure", help="measure the clusters of a 3D run from pictures, as an experimenter with a camera would",
         description="Render the plan view of a khepera run folder's recorded moments, find the seeds in the "
-                    "pictures (mjsim.vision), apply the cluster rule, and write timeseries_vision.csv and "
-                    "vision.png beside the ground truth.")
+                    "pictures (mjsim.vision), apply the cluster rule, and write timeseries_vision.csv, "
+                    "vision.json and vision.png beside the ground truth.")
     measure.add_argument("folder", type=Path, help="a khepera run output folder")
     measure.add_argument("--from-images", action="store_true", dest="from_images", required=True,
                          help="measure from rendered pictures (the only way, for now)")

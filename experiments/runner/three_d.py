@@ -32,10 +32,10 @@ from typing import Callable
 
 import numpy as np
 
-from controllers.clustering import ClusteringController
+from controllers.clustering import BEHAVIOURS, ClusteringController
 from experiments.experiment import Experiment
 from experiments.records import (DONE_MARKER, ENCOUNTER_COLUMNS, OCCUPANCY_COLUMNS, TIMESERIES_COLUMNS, RunFolder,
-                                 write_csv, write_json)
+                                 last_at, write_csv, write_json)
 from mjsim.clusters import held_up, measure, seed_centres
 from mjsim.simulation import SENSING_PERIOD, Simulation
 from mjsim.world import WorldConfig, build_world
@@ -46,9 +46,6 @@ FRONT = 0.045  # m ahead of the robot's centre: its front (27.5 mm) and the gap 
 HOLD_REACH = 0.1  # m: a seed held up this close to a robot is that robot's
 LONE_DROP_WAIT = 10.0  # s: a dropped seed is judged alone at the latest this long after it came down
 OCCUPANCY_PERIOD = 1.0  # s
-#: What the poses record of each robot's behaviour (``ClusteringController.behaviour_name``), by index.
-BEHAVIOURS = ("searching", "discriminating", "obstacle avoidance", "moving back", "picking up the seed",
-              "dropping the seed", "avoiding deadlock")
 
 
 @dataclass
@@ -315,7 +312,7 @@ class PoseRecord:
 
     def at(self, t: float) -> int:
         """The index of the last record at or before ``t``."""
-        return int(np.clip(np.searchsorted(self.times, t + 1e-9, side="right") - 1, 0, len(self.times) - 1))
+        return last_at(self.times, t)
 
 
 def load_pose_record(folder: RunFolder, index: int) -> PoseRecord:
