@@ -117,14 +117,15 @@ class WallResponse:
         fitted = None
         for offset in np.arange(-8.0, 12.01, 0.25):
             e = lobe.flat_wall_irradiance(d, offset)
-            for threshold in np.linspace(0.2, 1.5, 131) * e.min():  # about E at the far end
-                x = e[unsaturated] - threshold
-                scale = float(x @ target[unsaturated] / (x @ x))
-                if scale <= 0:
-                    continue
-                error = np.sqrt(np.mean((np.clip(scale * (e - threshold), 0, MAX_COUNT) - target) ** 2))
-                if fitted is None or error < fitted[0]:
-                    fitted = (error, scale, threshold, offset)
+            thresholds = np.linspace(0.2, 1.5, 131) * e.min()  # about E at the far end
+            # each threshold's least-squares scale over the unsaturated readings, then its error over all
+            x = e[unsaturated][None, :] - thresholds[:, None]
+            scales = np.array([float(row @ target[unsaturated] / (row @ row)) for row in x])
+            predicted = np.clip(scales[:, None] * (e[None, :] - thresholds[:, None]), 0, MAX_COUNT)
+            errors = np.where(scales > 0, np.sqrt(np.mean((predicted - target) ** 2, axis=1)), np.inf)
+            i = int(np.argmin(errors))  # the first of equal errors, as a scan in order keeps it
+            if np.isfinite(errors[i]) and (fitted is None or errors[i] < fitted[0]):
+                fitted = (errors[i], float(scales[i]), thresholds[i], offset)
         error, scale, threshold, offset = fitted
         e = lobe.flat_wall_irradiance(d, offset)
         gains = np.exp(np.linspace(-2.5, 2.5, 501))
