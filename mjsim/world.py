@@ -147,11 +147,9 @@ def _add_arena(spec: mujoco.MjSpec, side: float) -> None:
                     type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, diffuse=[0.5, 0.48, 0.45],
                     specular=[0.15, 0.15, 0.15], castshadow=True, bulbradius=0.05)
     _add_cameras(world, side)
-    spec.add_texture(name="floor", type=mujoco.mjtTexture.mjTEXTURE_2D,
-                     builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, rgb1=[0.56, 0.56, 0.53],
-                     rgb2=[0.52, 0.52, 0.49], width=256, height=256)
-    floor_material = spec.add_material(name="floor", texuniform=True, texrepeat=[side / 0.1, side / 0.1])
-    floor_material.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "floor"
+    # A plain floor: a checker texture cost a photo frame a seventh more (llvmpipe samples it in every
+    # pass over the floor's pixels).
+    spec.add_material(name="floor", rgba=[0.54, 0.54, 0.51, 1])
     world.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[span, span, 0.05],
                    material="floor")
     # What the photo view sees around the arena: a table top and a room. Visual only (group 2: neither
