@@ -149,7 +149,7 @@ def _add_arena(spec: mujoco.MjSpec, side: float) -> None:
     _add_cameras(world, side)
     # A plain floor: a checker texture cost a photo frame a seventh more (llvmpipe samples it in every
     # pass over the floor's pixels).
-    spec.add_material(name="floor", rgba=[0.54, 0.54, 0.51, 1])
+    spec.add_material(name="floor", rgba=[0.54, 0.54, 0.51, 1], specular=0.0)  # matte: no highlight rings
     world.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[span, span, 0.05],
                    material="floor")
     # What the photo view sees around the arena: a table top and a room. Visual only (group 2: neither
