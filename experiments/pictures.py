@@ -2,14 +2,15 @@
 
 ``khepera run`` writes ``start.png`` and ``end.png`` (the plan view, the paper's figure 1 as a map) and
 ``start_photo.png`` and ``end_photo.png`` (the photo view) of its first replication through ``moments``;
-``khepera render DIR`` renders any moment, view and replication, and videos. A video's frames carry the
-simulated time and the mean cluster size; each robot wears a ring coloured by what it is doing, with a
-legend, and an inset draws the mean cluster size curve as it grows. Poses are recorded every second; the
+``khepera render DIR`` renders any moment, view and replication, and videos. In a video's frames each robot
+wears a ring coloured by what it is doing; a panel beside the view carries the simulated time, the mean
+cluster size, the legend and the mean cluster size curve as it grows, so nothing hides the arena. Poses are recorded every second; the
 frames between them are interpolated (``mjsim.render.interpolate_pose``).
 """
 
 from __future__ import annotations
 
+import math
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -186,12 +187,13 @@ def render_video(record: RunRecord, path: Path, view: str = "top", speed: float 
 
 
 def annotated(image: np.ndarray, camera, record: RunRecord, t: float) -> np.ndarray:
-    """The frame ``camera`` (an ``ArenaView``) just rendered, with the time, the mean cluster size, each
-    robot's ring, the legend and the inset curve."""
+    """The frame ``camera`` (an ``ArenaView``) just rendered, each robot ringed in the colour of what it is
+    doing, beside a panel on its right with the time, the mean cluster size, the legend and the curve so far:
+    nothing but the rings is drawn over the arena."""
     import cv2
 
     image = np.ascontiguousarray(image)
-    height, width = image.shape[:2]
+    height = image.shape[0]
     scale = height / 720
     data = camera.rendered  # the poses the image shows
     projection = camera.camera(data=data)
@@ -204,49 +206,51 @@ def annotated(image: np.ndarray, camera, record: RunRecord, t: float) -> np.ndar
         radius = max(4, int(round(np.hypot(eu - u, ev - v))))
         cv2.circle(image, (int(round(u)), int(round(v))), radius, ACTIVITIES[what][1], max(2, int(3 * scale)),
                    cv2.LINE_AA)
+    return np.concatenate([image, _panel(record, t, height)], axis=1)
+
+
+PANEL_WIDTH = 300  # pixels beside a frame 720 pixels high; in proportion for others, in whole 16s (video codecs)
+PANEL_SHADE = (38, 38, 38)
+
+
+def _panel(record: RunRecord, t: float, height: int) -> np.ndarray:
+    """The panel beside a frame ``height`` pixels high: the time, the mean cluster size, the legend and the
+    mean cluster size from 0 to ``t`` on the run's full scale."""
+    import cv2
+
+    scale = height / 720
+    width = 16 * math.ceil(PANEL_WIDTH * scale / 16)
+    panel = np.full((height, width, 3), PANEL_SHADE, np.uint8)
     thick = max(1, int(round(2 * scale)))
-    _shade(image, 0, 0, int(470 * scale), int(40 * scale))
-    _shade(image, 0, int(40 * scale), int(150 * scale), int((48 + 22 * len(ACTIVITIES)) * scale))
+    margin = int(16 * scale)
+    _label(panel, f"t = {t:.0f} s", (margin, int(44 * scale)), 1.0 * scale, thick)
     size = record.mean_size(t)
-    text = f"t = {t:6.0f} s   mean cluster size {size:4.2f}" if np.isfinite(size) else f"t = {t:6.0f} s"
-    _label(image, text, (int(10 * scale), int(30 * scale)), 0.8 * scale, thick)
+    _label(panel, "mean cluster size", (margin, int(84 * scale)), 0.6 * scale, max(1, thick - 1))
+    _label(panel, f"{size:.2f}" if np.isfinite(size) else "-", (margin, int(126 * scale)), 1.2 * scale, thick)
     for i, (name, colour, _) in enumerate(ACTIVITIES):  # the legend
-        y = int((60 + 22 * i) * scale)
-        cv2.circle(image, (int(20 * scale), y - int(5 * scale)), int(7 * scale), colour, -1, cv2.LINE_AA)
-        _label(image, name, (int(34 * scale), y), 0.5 * scale, max(1, thick - 1))
-    _inset(image, record, t, scale)
-    return image
-
-
-def _shade(image, x0, y0, x1, y1) -> None:
-    """Darken a box of the frame, for text over it."""
-    box = image[y0:y1, x0:x1]
-    box[:] = (0.45 * box).astype(np.uint8)
+        y = int((176 + 28 * i) * scale)
+        cv2.circle(panel, (margin + int(8 * scale), y - int(6 * scale)), int(8 * scale), colour, -1, cv2.LINE_AA)
+        _label(panel, name, (margin + int(26 * scale), y), 0.6 * scale, max(1, thick - 1))
+    # the curve, in a light box below the legend
+    x0, x1 = margin, width - margin
+    y0, y1 = int((176 + 28 * len(ACTIVITIES) + 24) * scale), height - int(36 * scale)
+    top = max(2.0, math.ceil(float(np.nanmax(record.mean_cluster_size)) * 1.1 * 2) / 2)  # in half seeds
+    _label(panel, f"mean cluster size, 0 to {top:g}", (x0, y0 - int(8 * scale)), 0.45 * scale, 1)
+    panel[y0:y1, x0:x1] = 235
+    keep = record.series_times <= t
+    if keep.sum() > 1:
+        xs = x0 + record.series_times[keep] / record.duration * (x1 - x0 - 1)
+        ys = y1 - 1 - np.nan_to_num(record.mean_cluster_size[keep], nan=0.0) / top * (y1 - y0 - 1)
+        cv2.polylines(panel, [np.column_stack([xs, ys]).astype(np.int32)], False, (30, 60, 200),
+                      max(1, int(2 * scale)), cv2.LINE_AA)
+    _label(panel, "0 s", (x0, y1 + int(20 * scale)), 0.45 * scale, 1)
+    end = f"{record.duration:g} s"
+    (text_width, _), _ = cv2.getTextSize(end, cv2.FONT_HERSHEY_SIMPLEX, 0.45 * scale, 1)
+    _label(panel, end, (x1 - text_width, y1 + int(20 * scale)), 0.45 * scale, 1)
+    return panel
 
 
 def _label(image, text, origin, size, thick) -> None:
     import cv2
 
     cv2.putText(image, text, origin, cv2.FONT_HERSHEY_SIMPLEX, size, (255, 255, 255), thick, cv2.LINE_AA)
-
-
-def _inset(image: np.ndarray, record: RunRecord, t: float, scale: float) -> None:
-    """The mean cluster size from 0 to ``t``, in the frame's lower right corner, on the run's full scale."""
-    import cv2
-
-    height, width = image.shape[:2]
-    w, h = int(220 * scale), int(110 * scale)
-    x0, y0 = width - w - int(10 * scale), height - h - int(10 * scale)
-    panel = image[y0:y0 + h, x0:x0 + w]
-    panel[:] = (0.35 * panel + 0.65 * 255).astype(np.uint8)
-    top = max(2.0, float(np.nanmax(record.mean_cluster_size)) * 1.1)
-    keep = record.series_times <= t
-    values = record.mean_cluster_size[keep]
-    title = int(18 * scale)  # the plot below the title
-    if keep.sum() > 1:
-        xs = x0 + record.series_times[keep] / record.duration * (w - 1)
-        ys = y0 + h - 1 - np.nan_to_num(values, nan=0.0) / top * (h - 1 - title)
-        cv2.polylines(image, [np.column_stack([xs, ys]).astype(np.int32)], False, (30, 60, 200),
-                      max(1, int(2 * scale)), cv2.LINE_AA)
-    cv2.putText(image, f"mean cluster size (0 - {top:.0f})", (x0 + 4, y0 + int(14 * scale)),
-                cv2.FONT_HERSHEY_SIMPLEX, 0.4 * scale, (20, 20, 20), 1, cv2.LINE_AA)

@@ -47,6 +47,38 @@ def test_rendering_from_recorded_poses_equals_the_live_render():
             camera.close()
 
 
+def test_an_annotated_frame_draws_only_rings_over_the_view_and_the_rest_beside_it(tmp_path):
+    from experiments.cli.run import run_experiment
+    from experiments.experiment import Experiment
+    from experiments.pictures import RunRecord, annotated
+
+    run_experiment(Experiment(robots=2, seeds=5, duration=4.0), tmp_path / "run", progress=False)
+    record = RunRecord.open(tmp_path / "run")
+    for view, size in (("top", (640, 640)), ("photo", (864, 640))):
+        camera = render.ArenaView(record.world, view, size=size)
+        try:
+            plain = camera.render(record.qpos(4.0))
+            frame = annotated(plain.copy(), camera, record, 4.0)
+            projection = camera.camera(data=camera.rendered)
+            centres = camera.rendered.xpos[record.world.robot_body_ids].copy()
+            centres[:, 2] = 0.05
+            pixels = projection.project(centres)
+            reach = np.linalg.norm(projection.project(centres + [record.world.robot_radius + 0.03, 0, 0]) - pixels,
+                                   axis=1)
+        finally:
+            camera.close()
+        height, width = plain.shape[:2]
+        assert frame.shape[0] == height and frame.shape[1] > width and frame.shape[1] % 16 == 0, view
+        rows, columns = np.mgrid[0:height, 0:width]
+        near_a_robot = np.zeros((height, width), bool)
+        for (u, v), r in zip(pixels, reach):
+            near_a_robot |= (columns - u) ** 2 + (rows - v) ** 2 <= r ** 2
+        changed = np.any(frame[:, :width] != plain, axis=2)
+        assert changed.any() and not changed[~near_a_robot].any(), view  # the rings, and nothing else
+        panel = frame[:, width:]
+        assert np.all(panel == 255, axis=2).any(), view  # its white text
+
+
 def test_interpolated_poses_keep_unit_quaternions_and_the_records_themselves():
     world = world_of(robots=1, seeds=2)
     a = world.data.qpos.copy()
