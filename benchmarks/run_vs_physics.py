@@ -48,9 +48,12 @@ def run_full(experiment: Experiment, threaded: bool | str):
     return wall, result, starts[0], recorded
 
 
-def replay(model, start, recorded) -> tuple[float, np.ndarray]:
-    """Physics alone from a copy of ``start`` with the recorded commands: (wall time, final qpos)."""
+def replay(model, start, recorded, pool: int = 0) -> tuple[float, np.ndarray]:
+    """Physics alone from a copy of ``start`` with the recorded commands, on MuJoCo's own thread pool of
+    ``pool`` workers if any (``mujoco.mju_threadpool``): (wall time, final qpos)."""
     data = copy.copy(start)
+    if pool:
+        mujoco.mju_threadpool(data, pool)
     steps = int(round(three_d.SENSING_PERIOD / model.opt.timestep))
     flags = model.opt.disableflags
     started = time.perf_counter()

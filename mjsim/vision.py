@@ -113,6 +113,13 @@ def gripper_pixels(hue: np.ndarray, saturation: np.ndarray, value: np.ndarray) -
     return fingers | arm
 
 
+def touching(mask: np.ndarray) -> np.ndarray:
+    """The pixels within ``TOUCH_PX`` of ``mask``'s (a gripper's, say): what touches it in the picture."""
+    import cv2
+
+    return cv2.dilate(mask.astype(np.uint8), np.ones((3, 3), np.uint8), iterations=TOUCH_PX) > 0
+
+
 def arena_pixels(shape: tuple[int, int], projection, half_side: float) -> np.ndarray:
     """The pixels that show the arena's floor inside its walls (lines stay lines through a pinhole, so the
     arena is the polygon of its projected corners)."""
@@ -140,8 +147,7 @@ def find_seeds(image: np.ndarray, projection, half_side: float, seed_radius: flo
     height, width = image.shape[:2]
     hue, saturation, value = _hsv(image)
     wood = seed_pixels(hue, saturation, value) & arena_pixels((height, width), projection, half_side)
-    near_gripper = cv2.dilate(gripper_pixels(hue, saturation, value).astype(np.uint8), np.ones((3, 3), np.uint8),
-                              iterations=TOUCH_PX) > 0
+    near_gripper = touching(gripper_pixels(hue, saturation, value))
     centre = projection.project(np.array([[0.0, 0.0, STANDING_TOP]]))[0]
     edge = projection.project(np.array([[seed_radius, 0.0, STANDING_TOP]]))[0]
     radius_px = float(np.hypot(*(edge - centre)))

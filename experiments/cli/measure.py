@@ -24,7 +24,6 @@ def add_parser(commands) -> None:
     measure.set_defaults(handler=handle)
 
 
-
 def handle(args) -> None:
     from experiments.pictures import RunRecord
     from experiments.studies.vision_check import measure_run, write

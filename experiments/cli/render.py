@@ -30,7 +30,6 @@ def add_parser(commands) -> None:
     render.set_defaults(handler=handle)
 
 
-
 def handle(args) -> None:
     from experiments.pictures import RunRecord, moments, render_video
 

@@ -73,9 +73,7 @@ def part_geoms(world, bodies: tuple[str, ...]) -> np.ndarray:
 def hidden_seeds(view, world, qpos, floor: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Which of the seeds on the floor (mask ``floor``) a camera above cannot make out (module docstring):
     masks over all seeds of those hidden, and of those hidden because less than ``VISIBLE`` of them shows."""
-    import cv2
-
-    from mjsim.vision import TOUCH_PX
+    from mjsim.vision import touching
 
     seen = view.segmentation(qpos)
     # each seed as it would show with no robot (their meshes are group 2) and no carried seed in the way
@@ -86,15 +84,14 @@ def hidden_seeds(view, world, qpos, floor: np.ndarray) -> tuple[np.ndarray, np.n
         away[adr + 2] = -1.0  # a metre under the floor
     alone = view.segmentation(away, hide_groups=(2,))
     gripper = part_geoms(world, ("gripper_arm", "left_finger", "right_finger"))
-    near_gripper = cv2.dilate(np.isin(seen, gripper).astype(np.uint8), np.ones((3, 3), np.uint8),
-                              iterations=TOUCH_PX) > 0
+    near_gripper = touching(np.isin(seen, gripper))
     size = world.model.ngeom + 1
     visible = np.bincount(seen.ravel() + 1, minlength=size)[1:]
     unhidden = np.bincount(alone.ravel() + 1, minlength=size)[1:]
-    touching = np.bincount(seen[near_gripper] + 1, minlength=size)[1:]
+    in_touch = np.bincount(seen[near_gripper] + 1, minlength=size)[1:]
     ids = world.seed_geom_ids
     covered = floor & ((unhidden[ids] == 0) | (visible[ids] < VISIBLE * unhidden[ids]))
-    return covered | (floor & (touching[ids] >= 3)), covered
+    return covered | (floor & (in_touch[ids] >= 3)), covered
 
 
 def measure_run(path: Path, every: float = 10.0, progress: bool | None = None) -> list[Moment]:
