@@ -7,7 +7,10 @@ geoms whose bounding sphere comes within ``cutoff`` of its origin (the rule ``mj
 are always kept), then intersects each ray with them analytically and reports the nearest hit, its
 distance and the cosine of its incidence. The geoms are tried in the order of a lower bound on their
 distance from the sensor (exact for a box, so for a wall), and a ray stops trying once the next bound
-lies beyond its nearest hit: most rays then never try the three walls they do not meet first.
+lies beyond its nearest hit: most rays then never try the three walls they do not meet first. They are
+tried geom by geom, each against all of a sensor's rays, so that what a geom needs (its kind, its pose,
+the sensor's origin in its frame) is worked out once a sensor rather than once a ray; a ray still tries
+its geoms in the same order and keeps the first nearest hit, so the hits are those of going ray by ray.
 ``tests/test_raycast.py`` checks it against MuJoCo's ``mju_rayGeom`` and ``mj_multiRay``, hit for hit.
 
 Geoms are looked up in ``geoms`` (their ids); a geom whose ``owner`` equals a sensor's robot is invisible
@@ -46,6 +49,41 @@ def _nearest_root(a, b, c):
 
 
 @numba.njit(cache=True, nogil=True)
+def _hit_box(s0, s1, s2, px, py, pz, vx, vy, vz):
+    """``_hit`` for a box of half-sizes s0, s1, s2: the nearest hit of its faces, tried axis by axis, the
+    low side first.
+
+    From outside, a ray's first hit is where it enters, on a face turned towards its origin: on an axis
+    whose slab holds the origin both faces are exits, on the others only the near face can be an entry.
+    So only those faces are tried; from inside, every face (the nearest is where the ray leaves).
+    """
+    out_x, out_y, out_z = abs(px) > s0, abs(py) > s1, abs(pz) > s2
+    inside = not (out_x or out_y or out_z)
+    best, n_axis, n_side = -1.0, 0, 0.0
+    if abs(vx) > _EPS and (inside or out_x):
+        for side in (-1.0, 1.0):
+            if inside or side * px > 0:
+                x = (side * s0 - px) / vx
+                if x >= 0 and (best < 0 or x < best) and abs(py + x * vy) <= s1 and abs(pz + x * vz) <= s2:
+                    best, n_axis, n_side = x, 0, side
+    if abs(vy) > _EPS and (inside or out_y):
+        for side in (-1.0, 1.0):
+            if inside or side * py > 0:
+                x = (side * s1 - py) / vy
+                if x >= 0 and (best < 0 or x < best) and abs(pz + x * vz) <= s2 and abs(px + x * vx) <= s0:
+                    best, n_axis, n_side = x, 1, side
+    if abs(vz) > _EPS and (inside or out_z):
+        for side in (-1.0, 1.0):
+            if inside or side * pz > 0:
+                x = (side * s2 - pz) / vz
+                if x >= 0 and (best < 0 or x < best) and abs(px + x * vx) <= s0 and abs(py + x * vy) <= s1:
+                    best, n_axis, n_side = x, 2, side
+    if best < 0:
+        return -1.0, 0.0, 0.0, 0.0
+    return best, n_side * (n_axis == 0), n_side * (n_axis == 1), n_side * (n_axis == 2)
+
+
+@numba.njit(cache=True, nogil=True)
 def _hit(kind, s0, s1, s2, px, py, pz, vx, vy, vz):
     """Distance along the ray p + x v (geom frame, v a unit vector) to a geom of sizes s0, s1, s2, or -1,
     and the surface normal there (geom frame): (x, nx, ny, nz).
@@ -76,20 +114,7 @@ def _hit(kind, s0, s1, s2, px, py, pz, vx, vy, vz):
         length = np.sqrt(nx * nx + ny * ny + nz * nz)
         return x, nx / length, ny / length, nz / length
     if kind == BOX:
-        half, p, v = (s0, s1, s2), (px, py, pz), (vx, vy, vz)
-        best, n_axis, n_side = -1.0, 0, 0.0
-        for axis in range(3):
-            if abs(v[axis]) <= _EPS:
-                continue
-            j, k = (axis + 1) % 3, (axis + 2) % 3
-            for side in (-1.0, 1.0):
-                x = (side * half[axis] - p[axis]) / v[axis]
-                if x >= 0 and (best < 0 or x < best) and abs(p[j] + x * v[j]) <= half[j] \
-                        and abs(p[k] + x * v[k]) <= half[k]:
-                    best, n_axis, n_side = x, axis, side
-        if best < 0:
-            return -1.0, 0.0, 0.0, 0.0
-        return best, n_side * (n_axis == 0), n_side * (n_axis == 1), n_side * (n_axis == 2)
+        return _hit_box(s0, s1, s2, px, py, pz, vx, vy, vz)
     # cylinder and capsule (radius s0, half-length s1 along z): the round side first
     best, nx, ny, nz = -1.0, 0.0, 0.0, 0.0
     a = vx * vx + vy * vy
@@ -235,34 +260,48 @@ def _cast_sensor(s, cam, cam_xpos, cam_xmat, local_directions, group, n_group, g
         near[k], lower[k] = i, bound
         count += 1
     for r in range(n_rays):
-        vx, vy, vz = out_dirs[s, r, 0], out_dirs[s, r, 1], out_dirs[s, r, 2]
-        best, best_geom, best_cos = -1.0, -1, 0.0
-        for c in range(count):
-            if best >= 0 and lower[c] > best:
-                break  # this geom and every one after it lie beyond the nearest hit so far
-            i = near[c]
-            g = geoms[i]
-            dx, dy, dz = ox - xpos[g, 0], oy - xpos[g, 1], oz - xpos[g, 2]
-            if kind[i] != PLANE:  # the ray must pass through the bounding sphere, ahead of its origin
+        out_geom[s, r] = -1
+        out_dist[s, r] = -1.0
+        out_cos[s, r] = 0.0
+    # Geom by geom, nearest bound first, all the rays at once: the geom's kind, pose and the origin in its
+    # frame are worked out once for the sensor, not once a ray. Each ray still tries its geoms in the
+    # same order and keeps the first nearest hit, so the hits are those of trying them ray by ray.
+    for c in range(count):
+        bound = lower[c]
+        wanted = False  # whether a ray's nearest hit so far lies beyond this geom's bound (or it has none)
+        for r in range(n_rays):
+            if out_dist[s, r] < 0 or bound <= out_dist[s, r]:
+                wanted = True
+                break
+        if not wanted:
+            break  # nor any geom after it: their bounds are larger still
+        i = near[c]
+        g = geoms[i]
+        kind_i, rb = kind[i], rbound[i]
+        s0, s1, s2 = size[i, 0], size[i, 1], size[i, 2]
+        dx, dy, dz = ox - xpos[g, 0], oy - xpos[g, 1], oz - xpos[g, 2]
+        distance2 = dx * dx + dy * dy + dz * dz
+        # into the geom's frame: R^T (o - pos) here, R^T v for each ray below
+        px = xmat[g, 0] * dx + xmat[g, 3] * dy + xmat[g, 6] * dz
+        py = xmat[g, 1] * dx + xmat[g, 4] * dy + xmat[g, 7] * dz
+        pz = xmat[g, 2] * dx + xmat[g, 5] * dy + xmat[g, 8] * dz
+        for r in range(n_rays):
+            best = out_dist[s, r]
+            if best >= 0 and bound > best:
+                continue
+            vx, vy, vz = out_dirs[s, r, 0], out_dirs[s, r, 1], out_dirs[s, r, 2]
+            if kind_i != PLANE:  # the ray must pass through the bounding sphere, ahead of its origin
                 along = -(dx * vx + dy * vy + dz * vz)
-                miss2 = dx * dx + dy * dy + dz * dz - along * along
-                rb = rbound[i]
-                if miss2 > rb * rb or along < -rb or (best >= 0 and along - rb > best):
+                if distance2 - along * along > rb * rb or along < -rb or (best >= 0 and along - rb > best):
                     continue
-            # into the geom's frame: R^T (o - pos) and R^T v
-            px = xmat[g, 0] * dx + xmat[g, 3] * dy + xmat[g, 6] * dz
-            py = xmat[g, 1] * dx + xmat[g, 4] * dy + xmat[g, 7] * dz
-            pz = xmat[g, 2] * dx + xmat[g, 5] * dy + xmat[g, 8] * dz
             ux = xmat[g, 0] * vx + xmat[g, 3] * vy + xmat[g, 6] * vz
             uy = xmat[g, 1] * vx + xmat[g, 4] * vy + xmat[g, 7] * vz
             uz = xmat[g, 2] * vx + xmat[g, 5] * vy + xmat[g, 8] * vz
-            x, nx, ny, nz = _hit(kind[i], size[i, 0], size[i, 1], size[i, 2], px, py, pz, ux, uy, uz)
+            x, nx, ny, nz = _hit(kind_i, s0, s1, s2, px, py, pz, ux, uy, uz)
             if x >= 0 and (best < 0 or x < best):
-                best, best_geom = x, g
-                best_cos = abs(nx * ux + ny * uy + nz * uz)
-        out_geom[s, r] = best_geom
-        out_dist[s, r] = best
-        out_cos[s, r] = best_cos
+                out_geom[s, r] = g
+                out_dist[s, r] = x
+                out_cos[s, r] = abs(nx * ux + ny * uy + nz * uz)
 
 
 @numba.njit(cache=True, nogil=True)
