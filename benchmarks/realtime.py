@@ -3,21 +3,25 @@
 For 3 robots and 20 seeds in the 80 cm arena and 10 robots and 40 seeds in the 113 cm arena: physics at
 the world's timestep, IR at 20 ms, and a trivial controller (drive straight, turn away from what the IR
 sees) on every robot, sensing and deciding as ``khepera run`` does where it has a core to spare (on a
-second thread where that is faster: ``--threads auto``), or on one thread, or always on two; then the same
-world stepped with physics alone. Prints both real-time factors and the ratio of the full cost to the cost
-of physics alone.
+second thread where that is faster: ``--threads auto``), or on one thread, or always on two. Then the
+physics alone of the very same trajectory: replayed from a copy of the state the timed run started from,
+with the commands it applied at each tick (``run_vs_physics.replay``), and checked to end in the same
+state bit for bit. Timed in the order full, physics, physics, full (the second full run from a world
+built afresh, checked to follow the same trajectory), so that a drift in the machine's speed falls on
+both alike. Prints both real-time factors and the ratio of the full cost to the cost of physics alone.
 
     python benchmarks/realtime.py [--seconds 30] [--threads auto|one|two]
 """
 
 import argparse
+import copy
 import time
 
-import mujoco
 import numpy as np
 
 from mjsim import WorldConfig, build_world
-from mjsim.simulation import Simulation
+from mjsim.simulation import SENSING_PERIOD, Simulation
+from run_vs_physics import replay
 
 
 class Wander:
@@ -34,19 +38,32 @@ class Wander:
 THREADS = {"one": False, "two": True, "auto": "auto"}  # mjsim.Simulation's ``threaded``
 
 
-def measure(robots: int, seeds: int, arena: float, seconds: float, threaded: bool | str) -> dict:
+def run_full(robots: int, seeds: int, arena: float, seconds: float, threaded: bool | str):
+    """The world with IR and controllers, settled for a second, then timed for ``seconds``:
+    (wall time, the simulation, the state it started from, the commands applied at each tick)."""
     world = build_world(WorldConfig(arena=arena, robots=robots, seeds=seeds, seed=1))
     sim = Simulation(world, np.random.default_rng(1), [Wander() for _ in range(robots)], threaded=threaded)
     sim.run(1.0)  # let the seeds settle and go to sleep
-    start = time.perf_counter()
-    sim.run(seconds)
-    full = time.perf_counter() - start
-    steps = int(round(seconds / world.model.opt.timestep))
-    start = time.perf_counter()
-    mujoco.mj_step(world.model, world.data, nstep=steps)
-    physics = time.perf_counter() - start
+    start, commands = copy.copy(world.data), []
+    started = time.perf_counter()
+    for _ in range(int(round(seconds / SENSING_PERIOD))):
+        sim.tick()
+        commands.append(world.data.ctrl.copy())  # applied at the tick's start, left there by it
+    return time.perf_counter() - started, sim, start, commands
+
+
+def measure(robots: int, seeds: int, arena: float, seconds: float, threaded: bool | str) -> dict:
+    full_a, sim, start, commands = run_full(robots, seeds, arena, seconds, threaded)
+    model, qpos = sim.model, sim.data.qpos.copy()
+    physics_a, replayed_a = replay(model, start, commands)
+    physics_b, replayed_b = replay(model, start, commands)
+    full_b, again, _, _ = run_full(robots, seeds, arena, seconds, threaded)
+    if not (np.array_equal(replayed_a, qpos) and np.array_equal(replayed_b, qpos)
+            and np.array_equal(again.data.qpos, qpos)):
+        raise SystemExit(f"{robots} robots: the replay or the second run left the trajectory of the first")
+    full, physics = (full_a + full_b) / 2, (physics_a + physics_b) / 2
     return {"full": seconds / full, "physics": seconds / physics, "ratio": full / physics,
-            "warnings": sim.warnings(), "timestep": world.model.opt.timestep}
+            "warnings": sim.warnings(), "timestep": model.opt.timestep}
 
 
 def main():
@@ -55,12 +72,14 @@ def main():
     parser.add_argument("--threads", choices=list(THREADS), default="auto",
                         help="sense and decide where faster (default), on the physics' thread, or on a second one")
     args = parser.parse_args()
+    if not args.seconds > 0:
+        parser.error("--seconds must be positive")
     for robots, seeds, arena, target in ((3, 20, 0.8, 100), (10, 40, 1.13, 30)):
         r = measure(robots, seeds, arena, args.seconds, threaded=THREADS[args.threads])
         print(f"{robots:2d} robots, {seeds} seeds, {arena} m arena, {r['timestep'] * 1000:g} ms steps: "
               f"{r['full']:6.1f}x real time with IR and controllers (target {target}x), "
-              f"{r['physics']:6.1f}x physics alone, cost ratio full/physics {r['ratio']:.2f}, "
-              f"MuJoCo warnings: {r['warnings'] or 'none'}")
+              f"{r['physics']:6.1f}x physics alone on the same trajectory, cost ratio full/physics "
+              f"{r['ratio']:.2f}, MuJoCo warnings: {r['warnings'] or 'none'}")
 
 
 if __name__ == "__main__":
