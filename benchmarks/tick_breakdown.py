@@ -1,0 +1,112 @@
+"""Where a tick of ``khepera run`` goes: the physics, the IR read, the controllers, the tick's copies and the
+runner's measuring, timed around each part in one run on one thread (the machine is shared and noisy).
+
+Runs replication 0 of a setting (by default the reference one) as ``khepera run`` does, on the physics'
+thread, with a clock around each part of every tick. Then runs a few simulated seconds more under a
+counter of Python function calls (``sys.setprofile``; the built-in ones that the interpreter calls from
+Python count too) to give the calls a tick and a robot-step. Prints microseconds a tick for each part,
+their shares, and the counts. The clocks add about a microsecond a tick; the counter is not timed.
+
+    python benchmarks/tick_breakdown.py [--seconds 60] [--robots 3 --seeds 20 --arena 0.8]
+"""
+
+import argparse
+import collections
+import sys
+import time
+
+from experiments.experiment import Experiment
+from experiments.runner import three_d
+from mjsim.simulation import SENSING_PERIOD, Simulation
+
+PARTS = {"physics": "_step_physics", "IR read": "_hand_out_ir", "tick": "tick"}
+
+
+def timed_run(experiment: Experiment) -> tuple[float, dict]:
+    """Wall time of the replication after its set-up, and the seconds spent in each part."""
+    spent = collections.Counter()
+    originals = {name: getattr(Simulation, method) for name, method in PARTS.items()}
+
+    def clocked(name, method):
+        def run(self, *args):
+            started = time.perf_counter()
+            method(self, *args)
+            spent[name] += time.perf_counter() - started
+        return run
+
+    real_init = Simulation.__init__
+
+    def init(self, *args, **kwargs):
+        real_init(self, *args, **kwargs)
+        spent["set-up done"] = time.perf_counter()
+        for controller in self.controllers:
+            controller.step = clocked("controllers", controller.step.__func__).__get__(controller)
+
+    Simulation.__init__ = init
+    for name, method in originals.items():
+        setattr(Simulation, PARTS[name], clocked(name, method))
+    try:
+        started = time.perf_counter()
+        three_d.run_replication(experiment, 0)
+        ended = time.perf_counter()
+    finally:
+        Simulation.__init__ = real_init
+        for name, method in originals.items():
+            setattr(Simulation, PARTS[name], method)
+    set_up = spent.pop("set-up done") - started
+    return ended - started - set_up, spent
+
+
+def python_calls(experiment: Experiment) -> int:
+    """Python function calls (and built-in calls from Python) in the whole replication, set-up excluded."""
+    sim = three_d.replication_simulation(experiment, 0)
+    calls = 0
+
+    def count(frame, event, arg):
+        nonlocal calls
+        if event in ("call", "c_call"):
+            calls += 1
+
+    real_simulation = three_d.replication_simulation
+    three_d.replication_simulation = lambda *args, **kwargs: sim
+    sys.setprofile(count)
+    try:
+        three_d.run_replication(experiment, 0)
+    finally:
+        sys.setprofile(None)
+        three_d.replication_simulation = real_simulation
+    return calls
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=60.0, help="simulated seconds timed")
+    parser.add_argument("--robots", type=int, default=3)
+    parser.add_argument("--seeds", type=int, default=20)
+    parser.add_argument("--arena", type=float, default=0.8)
+    args = parser.parse_args()
+    if not args.seconds > 0:
+        parser.error("--seconds must be positive")
+    setting = dict(robots=args.robots, seeds=args.seeds, arena=args.arena)
+    three_d.run_replication(Experiment(robots=1, seeds=1, duration=1), 0)  # compiled code loaded once
+    wall, spent = timed_run(Experiment(**setting, duration=args.seconds))
+    ticks = int(round(args.seconds / SENSING_PERIOD))
+    sense = spent["IR read"] + spent["controllers"]
+    parts = {"physics (mj_step)": spent["physics"], "IR read": spent["IR read"], "controllers": spent["controllers"],
+             "the tick's copies": spent["tick"] - spent["physics"] - sense,
+             "the runner's measuring and records": wall - spent["tick"]}
+    print(f"{args.robots} robots, {args.seeds} seeds, {args.arena:g} m, {args.seconds:g} simulated s on one thread: "
+          f"{wall / ticks * 1e6:.0f} us a tick ({args.seconds / wall:.1f}x real time), the loop "
+          f"{wall / spent['physics']:.2f} times its physics")
+    for name, seconds in parts.items():
+        print(f"  {name:36s} {seconds / ticks * 1e6:7.1f} us a tick  {seconds / wall * 100:5.1f} %")
+    count_seconds = min(args.seconds, 10.0)
+    calls = python_calls(Experiment(**setting, duration=count_seconds))
+    count_ticks = int(round(count_seconds / SENSING_PERIOD))
+    print(f"  Python calls: {calls / count_ticks:.0f} a tick, {calls / count_ticks / args.robots:.0f} a robot and "
+          f"tick (counted over {count_seconds:g} s); GIL hand-offs: none on one thread (each mj_step call "
+          f"releases and takes back the GIL uncontended)")
+
+
+if __name__ == "__main__":
+    main()
