@@ -3,12 +3,12 @@
 For 3 robots and 20 seeds in the 80 cm arena and 10 robots and 40 seeds in the 113 cm arena: physics at
 the world's timestep, IR at 20 ms, and a trivial controller (drive straight, turn away from what the IR
 sees) on every robot, sensing and deciding as ``khepera run`` does where it has a core to spare (on a
-second thread where that is faster: ``--threads auto``), or on one thread, or always on two. Then the
-physics alone of the very same trajectory: replayed from a copy of the state the timed run started from,
-with the commands it applied at each tick (``run_vs_physics.replay``), and checked to end in the same
-state bit for bit. Timed in the order full, physics, physics, full (the second full run from a world
-built afresh, checked to follow the same trajectory), so that a drift in the machine's speed falls on
-both alike. Prints both real-time factors and the ratio of the full cost to the cost of physics alone.
+second thread where that is faster: ``--threads auto``), or on one thread, or always on two. Beside it, the
+physics alone of the very same trajectory, in turns: each turn runs ``TURN`` simulated seconds with IR and
+controllers, then replays them with physics alone from a copy of the state the turn started from and the
+commands it applied at each tick (``run_vs_physics.replay``), and checks that the replay ends in the run's
+state bit for bit. So the machine's load, which drifts from one second to the next, falls on both alike.
+Prints both real-time factors and the ratio of the full cost to the cost of physics alone.
 
     python benchmarks/realtime.py [--seconds 30] [--threads auto|one|two]
 """
@@ -38,32 +38,29 @@ class Wander:
 THREADS = {"one": False, "two": True, "auto": "auto"}  # mjsim.Simulation's ``threaded``
 
 
-def run_full(robots: int, seeds: int, arena: float, seconds: float, threaded: bool | str):
-    """The world with IR and controllers, settled for a second, then timed for ``seconds``:
-    (wall time, the simulation, the state it started from, the commands applied at each tick)."""
-    world = build_world(WorldConfig(arena=arena, robots=robots, seeds=seeds, seed=1))
-    sim = Simulation(world, np.random.default_rng(1), [Wander() for _ in range(robots)], threaded=threaded)
-    sim.run(1.0)  # let the seeds settle and go to sleep
-    start, commands = copy.copy(world.data), []
-    started = time.perf_counter()
-    for _ in range(int(round(seconds / SENSING_PERIOD))):
-        sim.tick()
-        commands.append(world.data.ctrl.copy())  # applied at the tick's start, left there by it
-    return time.perf_counter() - started, sim, start, commands
+TURN = 2.0  # simulated seconds run, then replayed, in each turn
 
 
 def measure(robots: int, seeds: int, arena: float, seconds: float, threaded: bool | str) -> dict:
-    full_a, sim, start, commands = run_full(robots, seeds, arena, seconds, threaded)
-    model, qpos = sim.model, sim.data.qpos.copy()
-    physics_a, replayed_a = replay(model, start, commands)
-    physics_b, replayed_b = replay(model, start, commands)
-    full_b, again, _, _ = run_full(robots, seeds, arena, seconds, threaded)
-    if not (np.array_equal(replayed_a, qpos) and np.array_equal(replayed_b, qpos)
-            and np.array_equal(again.data.qpos, qpos)):
-        raise SystemExit(f"{robots} robots: the replay or the second run left the trajectory of the first")
-    full, physics = (full_a + full_b) / 2, (physics_a + physics_b) / 2
+    world = build_world(WorldConfig(arena=arena, robots=robots, seeds=seeds, seed=1))
+    sim = Simulation(world, np.random.default_rng(1), [Wander() for _ in range(robots)], threaded=threaded)
+    sim.run(1.0)  # let the seeds settle and go to sleep
+    ticks = int(round(seconds / SENSING_PERIOD))
+    per_turn = int(round(TURN / SENSING_PERIOD))
+    full = physics = 0.0
+    for first in range(0, ticks, per_turn):
+        start, commands = copy.copy(world.data), []
+        started = time.perf_counter()
+        for _ in range(min(per_turn, ticks - first)):
+            sim.tick()
+            commands.append(world.data.ctrl.copy())  # applied at the tick's start, left there by it
+        full += time.perf_counter() - started
+        wall, qpos = replay(world.model, start, commands)
+        physics += wall
+        if not np.array_equal(qpos, world.data.qpos):
+            raise SystemExit(f"{robots} robots: the replay left the trajectory of the run")
     return {"full": seconds / full, "physics": seconds / physics, "ratio": full / physics,
-            "warnings": sim.warnings(), "timestep": model.opt.timestep}
+            "warnings": sim.warnings(), "timestep": world.model.opt.timestep}
 
 
 def main():
