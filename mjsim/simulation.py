@@ -51,24 +51,31 @@ class ThreadChoice:
     second thread, or all on one.
 
     A second thread hides the robots' work behind the physics, but handing it over and back wakes a thread
-    twice a tick; where waking is slow (a virtual machine's cores, say) that costs more than it hides. So
-    ``ticked`` is told how long each tick took, and the choice times a window of ``WINDOW`` ticks each way,
-    twice, at the start, then every ``RECHECK`` ticks once more each way (the load of a shared machine
-    changes). It keeps the way it goes (at the start, one thread) unless the other is ``MARGIN`` faster.
+    twice a tick; where waking is slow (a virtual machine's cores, say), or where two busy threads slow each
+    other down, that costs more than it hides. So ``ticked`` is told how long each tick took, and the choice
+    times windows of ``WINDOW`` ticks, the other way and the way it goes in turns, ``PAIRS`` times each, at
+    the start and then every ``RECHECK`` ticks (the load of a shared machine changes). It keeps the way it
+    goes (at the start, one thread) unless the other way was ``MARGIN`` faster in every pair of windows: on
+    a shared machine a window can take a fifth longer than the next for no reason of its own, and a choice
+    on the sums of two windows each way took the slower way at a quarter of its checks.
     ``threaded`` is the way the next tick goes. The choice changes only the speed, never the trajectory.
     """
 
     WINDOW = 50  # ticks timed in a row: 1 s of simulated time
-    RECHECK = 3000  # ticks between checks: a simulated minute
-    MARGIN = 0.05  # the other way must be this much faster to be taken
+    PAIRS = 4  # windows timed each way at a check, in turns
+    RECHECK = 6000  # ticks between checks: two simulated minutes
+    MARGIN = 0.05  # the other way must be this much faster in every pair to be taken
 
     def __init__(self):
         self._kept = False  # the way chosen
-        self._plan = [True, False, True, False]  # the ways the next windows are timed
-        self._timed = {True: [], False: []}  # the windows' times, each way
+        self._plan = self._check()  # the ways the next windows are timed
+        self._timed = {True: [], False: []}  # the windows' times, each way, in order
         self._window = 0.0
         self._count = 0
         self._settled = 0  # ticks since the last choice
+
+    def _check(self) -> list[bool]:
+        return [not self._kept, self._kept] * self.PAIRS
 
     @property
     def threaded(self) -> bool:
@@ -80,7 +87,7 @@ class ThreadChoice:
         if not self._plan:
             self._settled += 1
             if self._settled >= self.RECHECK:
-                self._plan = [not self._kept, self._kept]
+                self._plan = self._check()
             return
         self._window += seconds
         self._count += 1
@@ -90,8 +97,8 @@ class ThreadChoice:
         self._window, self._count = 0.0, 0
         if self._plan:
             return
-        pace = {way: sum(times) / len(times) for way, times in self._timed.items()}
-        if pace[not self._kept] < (1 - self.MARGIN) * pace[self._kept]:
+        other, kept = self._timed[not self._kept], self._timed[self._kept]
+        if all(o < (1 - self.MARGIN) * k for o, k in zip(other, kept)):
             self._kept = not self._kept
         self._timed = {True: [], False: []}
         self._settled = 0

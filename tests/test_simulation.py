@@ -72,10 +72,18 @@ def test_the_thread_choice_keeps_the_faster_way():
             choice.ticked(seconds_threaded if choice.threaded else seconds_plain)
         return choice.threaded
 
-    window = ThreadChoice.WINDOW
-    assert choose(ThreadChoice(), 1.0, 0.8, 4 * window) is False  # two threads slower: one
-    assert choose(ThreadChoice(), 0.97, 1.0, 4 * window) is False  # not 5 % faster: one
+    check = 2 * ThreadChoice.PAIRS * ThreadChoice.WINDOW  # ticks a check takes
+    assert choose(ThreadChoice(), 1.0, 0.8, check) is False  # two threads slower: one
+    assert choose(ThreadChoice(), 0.97, 1.0, check) is False  # not 5 % faster: one
     choice = ThreadChoice()
-    assert choose(choice, 0.8, 1.0, 4 * window) is True
+    assert choose(choice, 0.8, 1.0, check) is True
     assert choose(choice, 0.8, 1.0, ThreadChoice.RECHECK - 1) is True  # settled: nothing timed till the recheck
-    assert choose(choice, 1.0, 0.5, 1 + 2 * window) is False  # the machine changed: checked again, one
+    assert choose(choice, 1.0, 0.5, 1 + check) is False  # the machine changed: checked again, one
+
+
+def test_the_thread_choice_is_not_swayed_by_one_slow_window():
+    choice = ThreadChoice()
+    for tick in range(2 * ThreadChoice.PAIRS * ThreadChoice.WINDOW):  # one check
+        stalled = tick // ThreadChoice.WINDOW == 3  # one thread faster, but the machine stalls through its second window
+        choice.ticked(1.0 if choice.threaded else (3.0 if stalled else 0.9))
+    assert choice.threaded is False
