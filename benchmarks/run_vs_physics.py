@@ -3,14 +3,15 @@ shared and noisy).
 
 Runs replication 0 of an experiment (default: the reference setting) as ``khepera run`` does, IR, the
 clustering controller, the encounter log and the records included, on one thread, on two, or as
-``khepera run`` does on this machine (``--threads auto``: a second thread where it is faster), and records
-the commands applied at every tick. Then replays that trajectory with physics alone
-(``mj_step`` from a copy of the start state, with the recorded commands) and checks that it ends in the
-same state, bit for bit. It times them in the order full, physics, physics, full, so that a drift in the
-machine's speed falls on both alike. Prints the wall time of each, their ratio, the real-time factors,
-and what they make for the default run's 1200 s.
+``khepera run`` does on this machine (``--threads auto``: a second thread where it is faster). Beside it,
+in turns, the physics alone of the same trajectory: after every ``TURN`` simulated seconds the run pauses
+and that turn is replayed with physics alone (``mj_step`` from a copy of the state the turn started from,
+with the commands applied at each tick), and the replay is checked to end in the run's state, bit for
+bit. The pauses are left out of the run's time. So the machine's load, which drifts from one second to
+the next, falls on both alike. Prints the wall time of each, their ratio, the real-time factors, and what
+they make for the default run's 1200 s.
 
-    python benchmarks/run_vs_physics.py [--seconds 120] [--robots 3 --seeds 20 --arena 0.8] [--threads one|two|auto]
+    python benchmarks/run_vs_physics.py [--seconds 240] [--robots 3 --seeds 20 --arena 0.8] [--threads one|two|auto]
 """
 
 import argparse
@@ -22,6 +23,7 @@ import numpy as np
 
 from experiments.experiment import Experiment
 from experiments.runner import three_d
+from mjsim.simulation import SENSING_PERIOD
 
 
 THREADS = {"one": False, "two": True, "auto": "auto"}  # mjsim.Simulation's ``threaded``
@@ -54,7 +56,7 @@ def replay(model, start, recorded, pool: int = 0) -> tuple[float, np.ndarray]:
     data = copy.copy(start)
     if pool:
         mujoco.mju_threadpool(data, pool)
-    steps = int(round(three_d.SENSING_PERIOD / model.opt.timestep))
+    steps = int(round(SENSING_PERIOD / model.opt.timestep))
     flags = model.opt.disableflags
     started = time.perf_counter()
     for ctrl in recorded:  # as mjsim.Simulation steps a tick: MuJoCo's sensors on its last step only
@@ -66,36 +68,77 @@ def replay(model, start, recorded, pool: int = 0) -> tuple[float, np.ndarray]:
     return time.perf_counter() - started, data.qpos.copy()
 
 
+TURN = 2.0  # simulated seconds run, then replayed, in each turn
+
+
+def run_in_turns(experiment: Experiment, threaded: bool | str, turn: float = TURN) -> dict:
+    """The replication as ``khepera run`` runs it, paused after every ``turn`` simulated seconds to replay
+    that turn with physics alone: the wall time of its set-up (the world built, the IR response fitted) and
+    of its loop without the pauses, the replays' time, and whether every replay ended in the run's state."""
+    per_turn = max(1, int(round(turn / SENSING_PERIOD)))
+    real_tick = three_d.Simulation.tick
+    measured = {"aside": 0.0, "physics": 0.0, "same": True}
+    pending = {"start": None, "commands": []}
+
+    def replay_pending(model, data):
+        wall, qpos = replay(model, pending["start"], pending["commands"])
+        measured["physics"] += wall
+        measured["same"] &= bool(np.array_equal(qpos, data.qpos))
+        pending["start"], pending["commands"] = None, []
+
+    def tick(sim):
+        measured.setdefault("first tick", time.perf_counter())
+        if pending["start"] is None:
+            aside = time.perf_counter()
+            pending["start"] = copy.copy(sim.data)
+            measured["aside"] += time.perf_counter() - aside
+        real_tick(sim)
+        pending["commands"].append(sim.data.ctrl.copy())  # applied at the tick's start, left there by it
+        if len(pending["commands"]) == per_turn:
+            aside = time.perf_counter()
+            replay_pending(sim.model, sim.data)
+            measured["aside"] += time.perf_counter() - aside
+
+    three_d.Simulation.tick = tick
+    try:
+        started = time.perf_counter()
+        result = three_d.run_replication(experiment, 0, keep_world=True, threaded=threaded)
+        wall = time.perf_counter() - started
+    finally:
+        three_d.Simulation.tick = real_tick
+    if pending["commands"]:
+        replay_pending(result.world.model, result.world.data)
+    set_up = measured["first tick"] - started
+    return {"set-up": set_up, "full": wall - set_up - measured["aside"], "physics": measured["physics"],
+            "same": measured["same"]}
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=120.0, help="simulated seconds timed")
+    parser.add_argument("--seconds", type=float, default=240.0, help="simulated seconds timed")
     parser.add_argument("--robots", type=int, default=3)
     parser.add_argument("--seeds", type=int, default=20)
     parser.add_argument("--arena", type=float, default=0.8)
     parser.add_argument("--threads", choices=list(THREADS), default="one",
                         help="sense and decide on the physics' thread, on a second one, or where faster (default one)")
     args = parser.parse_args()
+    if not args.seconds > 0:
+        parser.error("--seconds must be positive")
     threaded = THREADS[args.threads]
     experiment = Experiment(robots=args.robots, seeds=args.seeds, arena=args.arena, duration=args.seconds)
     run_full(Experiment(robots=1, seeds=1, duration=1), threaded)  # compiled code loaded once
-    # full, physics, physics, full: a drift in the machine's speed falls on both alike
-    full_a, result, start, recorded = run_full(experiment, threaded)
-    model = result.world.model
-    physics_a, qpos = replay(model, start, recorded)
-    physics_b, _ = replay(model, start, recorded)
-    full_b, _, _, _ = run_full(experiment, threaded)
-    full, physics = (full_a + full_b) / 2, (physics_a + physics_b) / 2
-    same = np.array_equal(qpos, result.world.data.qpos)
+    r = run_in_turns(experiment, threaded)
+    full, physics = r["full"], r["physics"]
     scale = 1200.0 / args.seconds
-    print(f"{args.robots} robots, {args.seeds} seeds, {args.arena} m, {args.seconds:g} simulated s, "
-          f"threads: {args.threads}:")
-    print(f"  khepera run's loop {full:6.2f} s ({full_a:.2f}, {full_b:.2f}): {args.seconds / full:6.1f}x real time, "
-          f"{full * scale:5.1f} s for 1200 s")
-    print(f"  physics alone      {physics:6.2f} s ({physics_a:.2f}, {physics_b:.2f}): "
-          f"{args.seconds / physics:6.1f}x real time, {physics * scale:5.1f} s for 1200 s")
-    print(f"  cost ratio full/physics {full / physics:.2f}; same trajectory: {same}")
-    if not same:
-        raise SystemExit("the replay diverged from the run")
+    print(f"{args.robots} robots, {args.seeds} seeds, {args.arena} m, {args.seconds:g} simulated s in turns of "
+          f"{TURN:g} s, threads: {args.threads}:")
+    print(f"  khepera run's loop {full:6.2f} s: {args.seconds / full:6.1f}x real time, "
+          f"{r['set-up'] + full * scale:5.1f} s for 1200 s with the set-up's {r['set-up']:.2f} s")
+    print(f"  physics alone      {physics:6.2f} s: {args.seconds / physics:6.1f}x real time, "
+          f"{physics * scale:5.1f} s for 1200 s")
+    print(f"  cost ratio full/physics {full / physics:.2f}; same trajectory: {r['same']}")
+    if not r["same"]:
+        raise SystemExit("a replay diverged from the run")
 
 
 if __name__ == "__main__":
