@@ -49,41 +49,6 @@ def _nearest_root(a, b, c):
 
 
 @numba.njit(cache=True, nogil=True)
-def _hit_box(s0, s1, s2, px, py, pz, vx, vy, vz):
-    """``_hit`` for a box of half-sizes s0, s1, s2: the nearest hit of its faces, tried axis by axis, the
-    low side first.
-
-    From outside, a ray's first hit is where it enters, on a face turned towards its origin: on an axis
-    whose slab holds the origin both faces are exits, on the others only the near face can be an entry.
-    So only those faces are tried; from inside, every face (the nearest is where the ray leaves).
-    """
-    out_x, out_y, out_z = abs(px) > s0, abs(py) > s1, abs(pz) > s2
-    inside = not (out_x or out_y or out_z)
-    best, n_axis, n_side = -1.0, 0, 0.0
-    if abs(vx) > _EPS and (inside or out_x):
-        for side in (-1.0, 1.0):
-            if inside or side * px > 0:
-                x = (side * s0 - px) / vx
-                if x >= 0 and (best < 0 or x < best) and abs(py + x * vy) <= s1 and abs(pz + x * vz) <= s2:
-                    best, n_axis, n_side = x, 0, side
-    if abs(vy) > _EPS and (inside or out_y):
-        for side in (-1.0, 1.0):
-            if inside or side * py > 0:
-                x = (side * s1 - py) / vy
-                if x >= 0 and (best < 0 or x < best) and abs(pz + x * vz) <= s2 and abs(px + x * vx) <= s0:
-                    best, n_axis, n_side = x, 1, side
-    if abs(vz) > _EPS and (inside or out_z):
-        for side in (-1.0, 1.0):
-            if inside or side * pz > 0:
-                x = (side * s2 - pz) / vz
-                if x >= 0 and (best < 0 or x < best) and abs(px + x * vx) <= s0 and abs(py + x * vy) <= s1:
-                    best, n_axis, n_side = x, 2, side
-    if best < 0:
-        return -1.0, 0.0, 0.0, 0.0
-    return best, n_side * (n_axis == 0), n_side * (n_axis == 1), n_side * (n_axis == 2)
-
-
-@numba.njit(cache=True, nogil=True)
 def _hit(kind, s0, s1, s2, px, py, pz, vx, vy, vz):
     """Distance along the ray p + x v (geom frame, v a unit vector) to a geom of sizes s0, s1, s2, or -1,
     and the surface normal there (geom frame): (x, nx, ny, nz).
@@ -114,7 +79,27 @@ def _hit(kind, s0, s1, s2, px, py, pz, vx, vy, vz):
         length = np.sqrt(nx * nx + ny * ny + nz * nz)
         return x, nx / length, ny / length, nz / length
     if kind == BOX:
-        return _hit_box(s0, s1, s2, px, py, pz, vx, vy, vz)
+        # From outside, a ray's first hit is where it enters, on a face turned towards its origin: on an axis
+        # whose slab holds the origin both faces are exits, on the others only the near face can be an
+        # entry. So only those faces are tried; from inside, every face (the nearest is where it leaves).
+        half, p, v = (s0, s1, s2), (px, py, pz), (vx, vy, vz)
+        outside = (abs(px) > s0, abs(py) > s1, abs(pz) > s2)
+        inside = not (outside[0] or outside[1] or outside[2])
+        best, n_axis, n_side = -1.0, 0, 0.0
+        for axis in range(3):
+            if abs(v[axis]) <= _EPS or not (inside or outside[axis]):
+                continue
+            j, k = (axis + 1) % 3, (axis + 2) % 3
+            for side in (-1.0, 1.0):
+                if not (inside or side * p[axis] > 0):
+                    continue
+                x = (side * half[axis] - p[axis]) / v[axis]
+                if x >= 0 and (best < 0 or x < best) and abs(p[j] + x * v[j]) <= half[j] \
+                        and abs(p[k] + x * v[k]) <= half[k]:
+                    best, n_axis, n_side = x, axis, side
+        if best < 0:
+            return -1.0, 0.0, 0.0, 0.0
+        return best, n_side * (n_axis == 0), n_side * (n_axis == 1), n_side * (n_axis == 2)
     # cylinder and capsule (radius s0, half-length s1 along z): the round side first
     best, nx, ny, nz = -1.0, 0.0, 0.0, 0.0
     a = vx * vx + vy * vy
