@@ -29,24 +29,30 @@ from mjsim.simulation import SENSING_PERIOD
 THREADS = {"one": False, "two": True, "auto": "auto"}  # mjsim.Simulation's ``threaded``
 
 
+def run_ticking(experiment: Experiment, threaded: bool | str, tick) -> tuple[float, float, object]:
+    """Replication 0 as ``khepera run`` runs it, each tick made by ``tick(sim, real_tick)`` (which must call
+    ``real_tick(sim)`` once): (the time it started, its wall time, its result with the world kept)."""
+    real_tick = three_d.Simulation.tick
+    three_d.Simulation.tick = lambda sim: tick(sim, real_tick)
+    try:
+        started = time.perf_counter()
+        result = three_d.run_replication(experiment, 0, keep_world=True, threaded=threaded)
+        return started, time.perf_counter() - started, result
+    finally:
+        three_d.Simulation.tick = real_tick
+
+
 def run_full(experiment: Experiment, threaded: bool | str):
     """The replication as ``khepera run`` runs it: (wall time, result, start state, commands of each tick)."""
     recorded, starts = [], []
-    real_tick = three_d.Simulation.tick
 
-    def tick(sim):
+    def tick(sim, real_tick):
         if not starts:
             starts.append(copy.copy(sim.data))
         real_tick(sim)
         recorded.append(sim.data.ctrl.copy())
 
-    three_d.Simulation.tick = tick
-    try:
-        started = time.perf_counter()
-        result = three_d.run_replication(experiment, 0, keep_world=True, threaded=threaded)
-        wall = time.perf_counter() - started
-    finally:
-        three_d.Simulation.tick = real_tick
+    _, wall, result = run_ticking(experiment, threaded, tick)
     return wall, result, starts[0], recorded
 
 
@@ -76,7 +82,6 @@ def run_in_turns(experiment: Experiment, threaded: bool | str, turn: float = TUR
     that turn with physics alone: the wall time of its set-up (the world built, the IR response fitted) and
     of its loop without the pauses, the replays' time, and whether every replay ended in the run's state."""
     per_turn = max(1, int(round(turn / SENSING_PERIOD)))
-    real_tick = three_d.Simulation.tick
     measured = {"aside": 0.0, "physics": 0.0, "same": True}
     pending = {"start": None, "commands": []}
 
@@ -86,7 +91,7 @@ def run_in_turns(experiment: Experiment, threaded: bool | str, turn: float = TUR
         measured["same"] &= bool(np.array_equal(qpos, data.qpos))
         pending["start"], pending["commands"] = None, []
 
-    def tick(sim):
+    def tick(sim, real_tick):
         measured.setdefault("first tick", time.perf_counter())
         if pending["start"] is None:
             aside = time.perf_counter()
@@ -99,13 +104,7 @@ def run_in_turns(experiment: Experiment, threaded: bool | str, turn: float = TUR
             replay_pending(sim.model, sim.data)
             measured["aside"] += time.perf_counter() - aside
 
-    three_d.Simulation.tick = tick
-    try:
-        started = time.perf_counter()
-        result = three_d.run_replication(experiment, 0, keep_world=True, threaded=threaded)
-        wall = time.perf_counter() - started
-    finally:
-        three_d.Simulation.tick = real_tick
+    started, wall, result = run_ticking(experiment, threaded, tick)
     if pending["commands"]:
         replay_pending(result.world.model, result.world.data)
     set_up = measured["first tick"] - started
