@@ -12,11 +12,16 @@ their shares, and the counts. The clocks add about a microsecond a tick; the cou
 
 import argparse
 import collections
+import copy
 import sys
 import time
 
+import mujoco
+import numpy as np
+
 from experiments.experiment import Experiment
 from experiments.runner import three_d
+from mjsim.clusters import held_up, seed_centres
 from mjsim.simulation import SENSING_PERIOD, Simulation
 
 PARTS = {"physics": "_step_physics", "IR read": "_hand_out_ir", "tick": "tick"}
@@ -78,6 +83,34 @@ def python_calls(experiment: Experiment) -> int:
     return calls
 
 
+def after_physics(experiment: Experiment, repeats: int = 2000) -> dict:
+    """Median microseconds of the IR read and of the runner's per-tick reading of the seeds, back to back
+    and each right after a tick's physics steps: {part: (back to back, after the physics)}."""
+    sim = three_d.replication_simulation(experiment, 0)
+    sim.run(5.0)
+    other = copy.copy(sim.data)  # stepped between the reads, so that what is read stays the same
+    carried = held_up(seed_centres(sim.world))
+
+    def read_seeds():
+        bool((held_up(seed_centres(sim.world)) != carried).any())
+
+    parts = {"IR read": lambda: sim.ir.read(sim.sensed), "the runner's reading of the seeds": read_seeds}
+    medians = {}
+    for name, part in parts.items():
+        times = np.zeros((repeats, 2))
+        for i in range(repeats):  # in turns, so that the machine's drift falls on both ways alike
+            part()
+            started = time.perf_counter()
+            part()
+            times[i, 0] = time.perf_counter() - started
+            mujoco.mj_step(sim.model, other, nstep=sim.steps_per_tick)
+            started = time.perf_counter()
+            part()
+            times[i, 1] = time.perf_counter() - started
+        medians[name] = tuple(np.median(times, axis=0) * 1e6)
+    return medians
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=60.0, help="simulated seconds timed")
@@ -106,6 +139,9 @@ def main():
     print(f"  Python calls: {calls / count_ticks:.0f} a tick, {calls / count_ticks / args.robots:.0f} a robot and "
           f"tick (counted over {count_seconds:g} s); GIL hand-offs: none on one thread (each mj_step call "
           f"releases and takes back the GIL uncontended)")
+    for name, (alone, after) in after_physics(Experiment(**setting, duration=10.0)).items():
+        print(f"  {name}: {alone:.1f} us back to back, {after:.1f} us right after a tick's physics "
+              f"({after / alone:.1f} times)")
 
 
 if __name__ == "__main__":
