@@ -248,9 +248,7 @@ def _cast_sensor(s, cam, cam_xpos, cam_xmat, local_directions, group, n_group, g
         out_geom[s, r] = -1
         out_dist[s, r] = -1.0
         out_cos[s, r] = 0.0
-    # Geom by geom, nearest bound first, all the rays at once: the geom's kind, pose and the origin in its
-    # frame are worked out once for the sensor, not once a ray. Each ray still tries its geoms in the
-    # same order and keeps the first nearest hit, so the hits are those of trying them ray by ray.
+    # geom by geom, nearest bound first, each against all the rays (see the module's docstring)
     for c in range(count):
         bound = lower[c]
         wanted = False  # whether a ray's nearest hit so far lies beyond this geom's bound (or it has none)

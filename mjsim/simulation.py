@@ -68,13 +68,13 @@ class ThreadChoice:
 
     def __init__(self):
         self._kept = False  # the way chosen
-        self._plan = self._check()  # the ways the next windows are timed
+        self._plan = self._check_plan()  # the ways the next windows are timed
         self._timed = {True: [], False: []}  # the windows' times, each way, in order
         self._window = 0.0
         self._count = 0
         self._settled = 0  # ticks since the last choice
 
-    def _check(self) -> list[bool]:
+    def _check_plan(self) -> list[bool]:
         return [not self._kept, self._kept] * self.PAIRS
 
     @property
@@ -87,7 +87,7 @@ class ThreadChoice:
         if not self._plan:
             self._settled += 1
             if self._settled >= self.RECHECK:
-                self._plan = self._check()
+                self._plan = self._check_plan()
             return
         self._window += seconds
         self._count += 1
