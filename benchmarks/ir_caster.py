@@ -1,8 +1,8 @@
 """The IR caster against mj_multiRay on the same states, timed in one run (the machine is shared and noisy).
 
-Runs a setting (by default the reference one) for a while, then, at each of a number of states, casts every sensor's rays
-with ``mjsim.raycast`` (one call) and with ``mujoco.mj_multiRay`` (one call per sensor, as the IR model
-did before), and prints the time per tick of each and their ratio. Each state is half a simulated second
+Runs a setting (by default the reference one) for a while, then, at each of a number of states, casts
+every sensor's rays with ``mjsim.raycast`` (one call) and with ``mujoco.mj_multiRay`` (one call per sensor,
+as the IR model did before), and prints the time per tick of each and their ratio. Each state is half a simulated second
 after the last, so the caster runs on fresh states as it does in a run, not on one it has just cast.
 
     python benchmarks/ir_caster.py [--states 200] [--robots 3 --seeds 20 --arena 0.8]
@@ -14,21 +14,19 @@ import time
 import mujoco
 import numpy as np
 
-from experiments.experiment import Experiment
 from experiments.runner.three_d import replication_simulation
 from mjsim.ir import MAX_RANGE, RAY_GROUPS
+from run_vs_physics import add_setting_arguments, setting
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--states", type=int, default=200, help="world states to time the casts at")
-    parser.add_argument("--robots", type=int, default=3)
-    parser.add_argument("--seeds", type=int, default=20)
-    parser.add_argument("--arena", type=float, default=0.8)
+    add_setting_arguments(parser)
     args = parser.parse_args()
     if args.states < 1:
         parser.error("--states must be at least 1")
-    sim = replication_simulation(Experiment(robots=args.robots, seeds=args.seeds, arena=args.arena), 0)
+    sim = replication_simulation(setting(args), 0)
     model, data, ir = sim.model, sim.data, sim.ir
     n_rays = ir.hit_geom.shape[1]
     geomid, dist, normal = np.zeros(n_rays, np.int32), np.zeros(n_rays), np.zeros(3 * n_rays)

@@ -13,24 +13,21 @@ import argparse
 
 import numpy as np
 
-from experiments.experiment import Experiment
 from mjsim.simulation import SENSING_PERIOD
-from run_vs_physics import replay, run_full
+from run_vs_physics import add_setting_arguments, replay, run_full, setting
 
 ROUNDS = 4
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--robots", type=int, default=3)
-    parser.add_argument("--seeds", type=int, default=20)
-    parser.add_argument("--arena", type=float, default=0.8)
+    add_setting_arguments(parser)
     parser.add_argument("--seconds", type=float, default=10.0, help="simulated seconds recorded and replayed")
     parser.add_argument("--threads", type=int, default=2, help="workers in the pool")
     args = parser.parse_args()
     if not (args.seconds > 0 and args.threads >= 1):
         parser.error("--seconds must be positive and --threads at least 1")
-    experiment = Experiment(robots=args.robots, seeds=args.seeds, arena=args.arena, duration=args.seconds)
+    experiment = setting(args, duration=args.seconds)
     _, result, start, recorded = run_full(experiment, threaded=False)
     model = result.world.model
     steps = len(recorded) * round(SENSING_PERIOD / model.opt.timestep)

@@ -6,7 +6,7 @@ sees) on every robot, sensing and deciding as ``khepera run`` does where it has 
 second thread where that is faster: ``--threads auto``), or on one thread, or always on two. Beside it, the
 physics alone of the very same trajectory, in turns: each turn runs ``TURN`` simulated seconds with IR and
 controllers, then replays them with physics alone from a copy of the state the turn started from and the
-commands it applied at each tick (``run_vs_physics.replay``), and checks that the replay ends in the run's
+commands it applied at each tick (``run_vs_physics.Turns``), and checks that the replay ends in the run's
 state bit for bit. So the machine's load, which drifts from one second to the next, falls on both alike.
 Prints both real-time factors and the ratio of the full cost to the cost of physics alone.
 
@@ -14,14 +14,13 @@ Prints both real-time factors and the ratio of the full cost to the cost of phys
 """
 
 import argparse
-import copy
 import time
 
 import numpy as np
 
 from mjsim import WorldConfig, build_world
 from mjsim.simulation import SENSING_PERIOD, Simulation
-from run_vs_physics import replay
+from run_vs_physics import THREADS, TURN, Turns
 
 
 class Wander:
@@ -35,30 +34,24 @@ class Wander:
             robot.set_speed(10, 10)
 
 
-THREADS = {"one": False, "two": True, "auto": "auto"}  # mjsim.Simulation's ``threaded``
-
-
-TURN = 2.0  # simulated seconds run, then replayed, in each turn
-
-
 def measure(robots: int, seeds: int, arena: float, seconds: float, threaded: bool | str) -> dict:
     world = build_world(WorldConfig(arena=arena, robots=robots, seeds=seeds, seed=1))
     sim = Simulation(world, np.random.default_rng(1), [Wander() for _ in range(robots)], threaded=threaded)
     sim.run(1.0)  # let the seeds settle and go to sleep
     ticks = int(round(seconds / SENSING_PERIOD))
     per_turn = int(round(TURN / SENSING_PERIOD))
-    full = physics = 0.0
+    turns, full = Turns(), 0.0
     for first in range(0, ticks, per_turn):
-        start, commands = copy.copy(world.data), []
+        turns.begin(world.data)
         started = time.perf_counter()
         for _ in range(min(per_turn, ticks - first)):
             sim.tick()
-            commands.append(world.data.ctrl.copy())  # applied at the tick's start, left there by it
+            turns.ticked(world.data)
         full += time.perf_counter() - started
-        wall, qpos = replay(world.model, start, commands)
-        physics += wall
-        if not np.array_equal(qpos, world.data.qpos):
-            raise SystemExit(f"{robots} robots: the replay left the trajectory of the run")
+        turns.replay(world.model, world.data)
+    if not turns.same:
+        raise SystemExit(f"{robots} robots: a replay left the trajectory of the run")
+    physics = turns.physics
     return {"full": seconds / full, "physics": seconds / physics, "ratio": full / physics,
             "warnings": sim.warnings(), "timestep": world.model.opt.timestep}
 

@@ -29,6 +29,18 @@ from mjsim.simulation import SENSING_PERIOD
 THREADS = {"one": False, "two": True, "auto": "auto"}  # mjsim.Simulation's ``threaded``
 
 
+def add_setting_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--robots``, ``--seeds`` and ``--arena``, the reference setting's by default (``setting``)."""
+    parser.add_argument("--robots", type=int, default=3)
+    parser.add_argument("--seeds", type=int, default=20)
+    parser.add_argument("--arena", type=float, default=0.8)
+
+
+def setting(args: argparse.Namespace, **more) -> Experiment:
+    """The experiment of the parsed ``add_setting_arguments``, with ``more`` of its fields."""
+    return Experiment(robots=args.robots, seeds=args.seeds, arena=args.arena, **more)
+
+
 def run_ticking(experiment: Experiment, threaded: bool | str, tick) -> tuple[float, float, object]:
     """Replication 0 as ``khepera run`` runs it, each tick made by ``tick(sim, real_tick)`` (which must call
     ``real_tick(sim)`` once): (the time it started, its wall time, its result with the world kept)."""
@@ -77,54 +89,79 @@ def replay(model, start, recorded, pool: int = 0) -> tuple[float, np.ndarray]:
 TURN = 2.0  # simulated seconds run, then replayed, in each turn
 
 
+class Turns:
+    """The physics alone of a run's own trajectory, turn by turn: ``begin(data)`` as a turn starts,
+    ``ticked(data)`` after each of its ticks, ``replay(model, data)`` as it ends. ``physics`` adds up the
+    replays' wall time; ``same`` stays True while every replay ends in the run's state, bit for bit."""
+
+    def __init__(self):
+        self.physics, self.same = 0.0, True
+        self._start, self._commands = None, []
+
+    @property
+    def open(self) -> bool:
+        """Whether a turn has begun and not been replayed."""
+        return self._start is not None
+
+    @property
+    def ticks(self) -> int:
+        """The ticks of the turn so far."""
+        return len(self._commands)
+
+    def begin(self, data) -> None:
+        self._start, self._commands = copy.copy(data), []
+
+    def ticked(self, data) -> None:
+        self._commands.append(data.ctrl.copy())  # applied at the tick's start, left there by it
+
+    def replay(self, model, data) -> None:
+        wall, qpos = replay(model, self._start, self._commands)
+        self.physics += wall
+        self.same &= bool(np.array_equal(qpos, data.qpos))
+        self._start = None
+
+
 def run_in_turns(experiment: Experiment, threaded: bool | str, turn: float = TURN) -> dict:
     """The replication as ``khepera run`` runs it, paused after every ``turn`` simulated seconds to replay
     that turn with physics alone: the wall time of its set-up (the world built, the IR response fitted) and
     of its loop without the pauses, the replays' time, and whether every replay ended in the run's state."""
     per_turn = max(1, int(round(turn / SENSING_PERIOD)))
-    measured = {"aside": 0.0, "physics": 0.0, "same": True}
-    pending = {"start": None, "commands": []}
-
-    def replay_pending(model, data):
-        wall, qpos = replay(model, pending["start"], pending["commands"])
-        measured["physics"] += wall
-        measured["same"] &= bool(np.array_equal(qpos, data.qpos))
-        pending["start"], pending["commands"] = None, []
+    turns = Turns()
+    aside = 0.0  # the pauses' wall time
+    first_tick = None
 
     def tick(sim, real_tick):
-        measured.setdefault("first tick", time.perf_counter())
-        if pending["start"] is None:
-            aside = time.perf_counter()
-            pending["start"] = copy.copy(sim.data)
-            measured["aside"] += time.perf_counter() - aside
+        nonlocal aside, first_tick
+        paused = time.perf_counter()
+        first_tick = first_tick or paused
+        if not turns.open:
+            turns.begin(sim.data)
+        aside += time.perf_counter() - paused
         real_tick(sim)
-        pending["commands"].append(sim.data.ctrl.copy())  # applied at the tick's start, left there by it
-        if len(pending["commands"]) == per_turn:
-            aside = time.perf_counter()
-            replay_pending(sim.model, sim.data)
-            measured["aside"] += time.perf_counter() - aside
+        turns.ticked(sim.data)
+        if turns.ticks == per_turn:
+            paused = time.perf_counter()
+            turns.replay(sim.model, sim.data)
+            aside += time.perf_counter() - paused
 
     started, wall, result = run_ticking(experiment, threaded, tick)
-    if pending["commands"]:
-        replay_pending(result.world.model, result.world.data)
-    set_up = measured["first tick"] - started
-    return {"set-up": set_up, "full": wall - set_up - measured["aside"], "physics": measured["physics"],
-            "same": measured["same"]}
+    if turns.open:
+        turns.replay(result.world.model, result.world.data)
+    set_up = first_tick - started
+    return {"set-up": set_up, "full": wall - set_up - aside, "physics": turns.physics, "same": turns.same}
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=240.0, help="simulated seconds timed")
-    parser.add_argument("--robots", type=int, default=3)
-    parser.add_argument("--seeds", type=int, default=20)
-    parser.add_argument("--arena", type=float, default=0.8)
+    add_setting_arguments(parser)
     parser.add_argument("--threads", choices=list(THREADS), default="one",
                         help="sense and decide on the physics' thread, on a second one, or where faster (default one)")
     args = parser.parse_args()
     if not args.seconds > 0:
         parser.error("--seconds must be positive")
     threaded = THREADS[args.threads]
-    experiment = Experiment(robots=args.robots, seeds=args.seeds, arena=args.arena, duration=args.seconds)
+    experiment = setting(args, duration=args.seconds)
     run_full(Experiment(robots=1, seeds=1, duration=1), threaded)  # compiled code loaded once
     r = run_in_turns(experiment, threaded)
     full, physics = r["full"], r["physics"]

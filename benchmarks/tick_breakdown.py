@@ -23,43 +23,41 @@ from experiments.experiment import Experiment
 from experiments.runner import three_d
 from mjsim.clusters import held_up, seed_centres
 from mjsim.simulation import SENSING_PERIOD, Simulation
+from run_vs_physics import add_setting_arguments, run_ticking, setting
 
-PARTS = {"physics": "_step_physics", "IR read": "_hand_out_ir", "tick": "tick"}
+PARTS = {"physics": "_step_physics", "IR read": "_hand_out_ir"}  # Simulation's methods clocked
 
 
 def timed_run(experiment: Experiment) -> tuple[float, dict]:
-    """Wall time of the replication after its set-up, and the seconds spent in each part."""
+    """Wall time of the replication after its set-up (from its first tick on), and the seconds spent in each
+    part: the ``PARTS``, the controllers and the whole ticks."""
     spent = collections.Counter()
-    originals = {name: getattr(Simulation, method) for name, method in PARTS.items()}
+    first_tick = None
 
     def clocked(name, method):
-        def run(self, *args):
+        def run(*args):
             started = time.perf_counter()
-            method(self, *args)
+            method(*args)
             spent[name] += time.perf_counter() - started
         return run
 
-    real_init = Simulation.__init__
+    def tick(sim, real_tick):
+        nonlocal first_tick
+        if first_tick is None:
+            first_tick = time.perf_counter()
+            for controller in sim.controllers:
+                controller.step = clocked("controllers", controller.step)
+        clocked("tick", real_tick)(sim)
 
-    def init(self, *args, **kwargs):
-        real_init(self, *args, **kwargs)
-        spent["set-up done"] = time.perf_counter()
-        for controller in self.controllers:
-            controller.step = clocked("controllers", controller.step.__func__).__get__(controller)
-
-    Simulation.__init__ = init
+    originals = {name: getattr(Simulation, method) for name, method in PARTS.items()}
     for name, method in originals.items():
         setattr(Simulation, PARTS[name], clocked(name, method))
     try:
-        started = time.perf_counter()
-        three_d.run_replication(experiment, 0)
-        ended = time.perf_counter()
+        started, wall, _ = run_ticking(experiment, False, tick)
     finally:
-        Simulation.__init__ = real_init
         for name, method in originals.items():
             setattr(Simulation, PARTS[name], method)
-    set_up = spent.pop("set-up done") - started
-    return ended - started - set_up, spent
+    return wall - (first_tick - started), spent
 
 
 def python_calls(experiment: Experiment) -> int:
@@ -114,15 +112,12 @@ def after_physics(experiment: Experiment, repeats: int = 2000) -> dict:
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=60.0, help="simulated seconds timed")
-    parser.add_argument("--robots", type=int, default=3)
-    parser.add_argument("--seeds", type=int, default=20)
-    parser.add_argument("--arena", type=float, default=0.8)
+    add_setting_arguments(parser)
     args = parser.parse_args()
     if not args.seconds > 0:
         parser.error("--seconds must be positive")
-    setting = dict(robots=args.robots, seeds=args.seeds, arena=args.arena)
     three_d.run_replication(Experiment(robots=1, seeds=1, duration=1), 0)  # compiled code loaded once
-    wall, spent = timed_run(Experiment(**setting, duration=args.seconds))
+    wall, spent = timed_run(setting(args, duration=args.seconds))
     ticks = int(round(args.seconds / SENSING_PERIOD))
     sense = spent["IR read"] + spent["controllers"]
     parts = {"physics (mj_step)": spent["physics"], "IR read": spent["IR read"], "controllers": spent["controllers"],
@@ -134,12 +129,12 @@ def main():
     for name, seconds in parts.items():
         print(f"  {name:36s} {seconds / ticks * 1e6:7.1f} us a tick  {seconds / wall * 100:5.1f} %")
     count_seconds = min(args.seconds, 10.0)
-    calls = python_calls(Experiment(**setting, duration=count_seconds))
+    calls = python_calls(setting(args, duration=count_seconds))
     count_ticks = int(round(count_seconds / SENSING_PERIOD))
     print(f"  Python calls: {calls / count_ticks:.0f} a tick, {calls / count_ticks / args.robots:.0f} a robot and "
           f"tick (counted over {count_seconds:g} s); GIL hand-offs: none on one thread (each mj_step call "
           f"releases and takes back the GIL uncontended)")
-    for name, (alone, after) in after_physics(Experiment(**setting, duration=10.0)).items():
+    for name, (alone, after) in after_physics(setting(args, duration=10.0)).items():
         print(f"  {name}: {alone:.1f} us back to back, {after:.1f} us right after a tick's physics "
               f"({after / alone:.1f} times)")
 

@@ -4,8 +4,8 @@
 ``start_photo.png`` and ``end_photo.png`` (the photo view) of its first replication through ``moments``;
 ``khepera render DIR`` renders any moment, view and replication, and videos. In a video's frames each robot
 wears a ring coloured by what it is doing; a panel beside the view carries the simulated time, the mean
-cluster size, the legend and the mean cluster size curve as it grows, so nothing hides the arena. Poses are recorded every second; the
-frames between them are interpolated (``mjsim.render.interpolate_pose``).
+cluster size, the legend and the mean cluster size curve as it grows, so nothing hides the arena. Poses
+are recorded every second; the frames between them are interpolated (``mjsim.render.interpolate_pose``).
 """
 
 from __future__ import annotations

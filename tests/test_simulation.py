@@ -84,6 +84,7 @@ def test_the_thread_choice_keeps_the_faster_way():
 def test_the_thread_choice_is_not_swayed_by_one_slow_window():
     choice = ThreadChoice()
     for tick in range(2 * ThreadChoice.PAIRS * ThreadChoice.WINDOW):  # one check
-        stalled = tick // ThreadChoice.WINDOW == 3  # one thread faster, but the machine stalls through its second window
+        # one thread faster, but the machine stalls through its second window
+        stalled = tick // ThreadChoice.WINDOW == 3
         choice.ticked(1.0 if choice.threaded else (3.0 if stalled else 0.9))
     assert choice.threaded is False
