@@ -14,13 +14,12 @@ from __future__ import annotations
 
 import math
 import time
-import weakref
-from concurrent.futures import ThreadPoolExecutor
 from typing import Callable, Sequence
 
 import mujoco
 import numpy as np
 
+from mjsim.handoff import HandOff
 from mjsim.ir import IRParameters, IRSensors
 from mjsim.khepera import Khepera
 
@@ -141,8 +140,7 @@ class Simulation:
         self.thread_choice = ThreadChoice() if threaded == "auto" else None
         self._deciding = None
         if threaded:
-            self._deciding = ThreadPoolExecutor(1, thread_name_prefix="sensing")
-            weakref.finalize(self, self._deciding.shutdown)
+            self._deciding = HandOff(self._sense_and_decide)
         self.sense()
 
     @property
@@ -176,11 +174,11 @@ class Simulation:
             self._step_physics()
             self._sense_and_decide()
         else:
-            deciding = self._deciding.submit(self._sense_and_decide)
+            self._deciding.start()
             try:
-                self._step_physics()
+                self._step_physics(in_one_call=True)
             finally:
-                deciding.result()
+                self._deciding.finish()
         self.ticks += 1
         if choice is not None:
             choice.ticked(time.perf_counter() - started)
@@ -196,20 +194,25 @@ class Simulation:
         for robot, counts in zip(self.robots, self.ir.read(self.sensed).tolist()):
             robot.set_proximity(counts)
 
-    def _step_physics(self) -> None:
-        """The physics steps of one tick, MuJoCo's sensors computed on the last one only.
+    def _step_physics(self, in_one_call: bool = False) -> None:
+        """The physics steps of one tick.
 
-        Nothing reads the sensors between ticks, and each gripper barrier (a rangefinder) would cast a
-        ray at every step; the dynamics do not depend on the sensors, so the trajectory is the same.
+        Nothing reads MuJoCo's sensors between ticks, and each gripper barrier (a rangefinder) casts a ray
+        at every step they are on, so by default they are computed on the last step only, in a second
+        call: 3.7 % fewer instructions. ``in_one_call`` steps the whole tick in one call, sensors on: the
+        Python between two calls needs the GIL, which the second thread may be holding. The dynamics do not
+        depend on the sensors, so the trajectory is the same either way.
         """
+        if in_one_call or self.steps_per_tick == 1:
+            mujoco.mj_step(self.model, self.data, nstep=self.steps_per_tick)
+            return
         opt = self.model.opt
         flags = opt.disableflags
-        if self.steps_per_tick > 1:
-            opt.disableflags = flags | _NO_SENSORS
-            try:
-                mujoco.mj_step(self.model, self.data, nstep=self.steps_per_tick - 1)
-            finally:
-                opt.disableflags = flags
+        opt.disableflags = flags | _NO_SENSORS
+        try:
+            mujoco.mj_step(self.model, self.data, nstep=self.steps_per_tick - 1)
+        finally:
+            opt.disableflags = flags
         mujoco.mj_step(self.model, self.data)
 
     def run(self, duration: float, every: Callable[["Simulation"], None] | None = None,

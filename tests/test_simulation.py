@@ -4,6 +4,7 @@ import copy
 
 import mujoco
 import numpy as np
+import pytest
 
 from controllers.clustering import ClusteringController
 from mjsim import WorldConfig, build_world
@@ -11,10 +12,11 @@ from mjsim.khepera import Khepera
 from mjsim.simulation import Simulation, ThreadChoice
 
 
-def test_a_tick_ends_where_plain_steps_end_with_the_same_sensor_readings(rng):
+@pytest.mark.parametrize("threaded", [False, True])
+def test_a_tick_ends_where_plain_steps_end_with_the_same_sensor_readings(rng, threaded):
     world = build_world(WorldConfig(arena=0.8, robots=2, seeds=5, seed=3), rng)
     model = copy.deepcopy(world.model)  # as built, before any tick
-    sim = Simulation(world, rng)
+    sim = Simulation(world, rng, threaded=threaded)
     sim.robots[0].set_speed(10, -3)
     sim.robots[1].set_speed(5, 5)
     sim.robots[1].set_arm_position(255)
