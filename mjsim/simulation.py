@@ -49,12 +49,13 @@ class ThreadChoice:
     """Which way a simulation ticks faster on this machine now: with the sensing and the controllers on a
     second thread, or all on one.
 
-    A second thread hides the robots' work behind the physics, but handing it over and back wakes a thread
-    twice a tick; where waking is slow (a virtual machine's cores, say), or where two busy threads slow each
-    other down, that costs more than it hides. So ``ticked`` is told how long each tick took, and the choice
-    times windows of ``WINDOW`` ticks, the other way and the way it goes in turns, ``PAIRS`` times each, at
-    the start and then every ``RECHECK`` ticks (the load of a shared machine changes). It keeps the way it
-    goes (at the start, one thread) unless the other way was ``MARGIN`` faster in every pair of windows: on
+    A second thread hides the robots' work behind the physics (``mjsim.handoff`` hands it over and back
+    without waking a thread), but where two busy threads slow each other down (two cores that share one, a
+    machine already loaded) that can cost more than it hides. So ``ticked`` is told how long each tick
+    took, and the choice times windows of ``WINDOW`` ticks, the other way and the way it goes in turns,
+    ``PAIRS`` times each, after the first ``WARM_UP`` ticks (slower whichever way they go: code and caches
+    warm up) and then every ``RECHECK`` ticks (the load of a shared machine changes). It keeps the way it
+    goes (at the start, two threads) unless the other way was ``MARGIN`` faster in every pair of windows: on
     a shared machine a window can take a fifth longer than the next for no reason of its own, and a choice
     on the sums of two windows each way took the slower way at a quarter of its checks.
     ``threaded`` is the way the next tick goes. The choice changes only the speed, never the trajectory.
@@ -64,14 +65,15 @@ class ThreadChoice:
     PAIRS = 4  # windows timed each way at a check, in turns
     RECHECK = 6000  # ticks between checks: two simulated minutes
     MARGIN = 0.05  # the other way must be this much faster in every pair to be taken
+    WARM_UP = 50  # ticks before the first check
 
     def __init__(self):
-        self._kept = False  # the way chosen
-        self._plan = self._check_plan()  # the ways the next windows are timed
+        self._kept = True  # the way chosen
+        self._plan: list[bool] = []  # the ways the next windows are timed
         self._timed = {True: [], False: []}  # the windows' times, each way, in order
         self._window = 0.0
         self._count = 0
-        self._settled = 0  # ticks since the last choice
+        self._settled = self.RECHECK - self.WARM_UP  # ticks since the last choice
 
     def _check_plan(self) -> list[bool]:
         return [not self._kept, self._kept] * self.PAIRS

@@ -75,18 +75,22 @@ def test_the_thread_choice_keeps_the_faster_way():
         return choice.threaded
 
     check = 2 * ThreadChoice.PAIRS * ThreadChoice.WINDOW  # ticks a check takes
-    assert choose(ThreadChoice(), 1.0, 0.8, check) is False  # two threads slower: one
-    assert choose(ThreadChoice(), 0.97, 1.0, check) is False  # not 5 % faster: one
+    first = ThreadChoice.WARM_UP + check  # ticks till the first choice
+    assert choose(ThreadChoice(), 1.0, 0.8, first - 1) is True  # not chosen yet: two threads
+    assert choose(ThreadChoice(), 0.8, 1.0, first) is True  # two threads faster: two
+    assert choose(ThreadChoice(), 1.0, 0.97, first) is True  # one not 5 % faster: two
     choice = ThreadChoice()
-    assert choose(choice, 0.8, 1.0, check) is True
-    assert choose(choice, 0.8, 1.0, ThreadChoice.RECHECK - 1) is True  # settled: nothing timed till the recheck
-    assert choose(choice, 1.0, 0.5, 1 + check) is False  # the machine changed: checked again, one
+    assert choose(choice, 1.0, 0.8, first) is False
+    assert choose(choice, 1.0, 0.8, ThreadChoice.RECHECK - 1) is False  # settled: nothing timed till the recheck
+    assert choose(choice, 0.5, 1.0, 1 + check) is True  # the machine changed: checked again, two
 
 
 def test_the_thread_choice_is_not_swayed_by_one_slow_window():
     choice = ThreadChoice()
+    for _ in range(ThreadChoice.WARM_UP):
+        choice.ticked(1.0)
     for tick in range(2 * ThreadChoice.PAIRS * ThreadChoice.WINDOW):  # one check
-        # one thread faster, but the machine stalls through its second window
+        # two threads faster, but the machine stalls through their second window
         stalled = tick // ThreadChoice.WINDOW == 3
-        choice.ticked(1.0 if choice.threaded else (3.0 if stalled else 0.9))
-    assert choice.threaded is False
+        choice.ticked((3.0 if stalled else 0.9) if choice.threaded else 1.0)
+    assert choice.threaded is True
