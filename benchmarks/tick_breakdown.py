@@ -1,5 +1,6 @@
-"""Where a tick of ``khepera run`` goes: the physics, the IR read, the controllers, the tick's copies and the
-runner's measuring, timed around each part in one run on one thread (the machine is shared and noisy).
+"""Where a tick of ``khepera run`` goes: the physics, the IR read, the controllers, the runner's measuring, the
+tick's copies and the runner's loop, timed around each part in one run on one thread (the machine is shared
+and noisy).
 
 Runs replication 0 of a setting (by default the reference one) as ``khepera run`` does, on the physics'
 thread, with a clock around each part of every tick. Then runs a few simulated seconds more under a
@@ -30,7 +31,7 @@ PARTS = {"physics": "_step_physics", "IR read": "_hand_out_ir"}  # Simulation's 
 
 def timed_run(experiment: Experiment) -> tuple[float, dict]:
     """Wall time of the replication after its set-up (from its first tick on), and the seconds spent in each
-    part: the ``PARTS``, the controllers and the whole ticks."""
+    part: the ``PARTS``, the controllers, the runner's watcher (``Simulation.watch``) and the whole ticks."""
     spent = collections.Counter()
     first_tick = None
 
@@ -49,14 +50,20 @@ def timed_run(experiment: Experiment) -> tuple[float, dict]:
                 controller.step = clocked("controllers", controller.step)
         clocked("tick", real_tick)(sim)
 
+    def watch(sim, watcher):
+        real_watch(sim, None if watcher is None else clocked("measuring", watcher))
+
+    real_watch = Simulation.watch
     originals = {name: getattr(Simulation, method) for name, method in PARTS.items()}
     for name, method in originals.items():
         setattr(Simulation, PARTS[name], clocked(name, method))
+    Simulation.watch = watch
     try:
         started, wall, _ = run_ticking(experiment, False, tick)
     finally:
         for name, method in originals.items():
             setattr(Simulation, PARTS[name], method)
+        Simulation.watch = real_watch
     return wall - (first_tick - started), spent
 
 
@@ -119,10 +126,11 @@ def main():
     three_d.run_replication(Experiment(robots=1, seeds=1, duration=1), 0)  # compiled code loaded once
     wall, spent = timed_run(setting(args, duration=args.seconds))
     ticks = int(round(args.seconds / SENSING_PERIOD))
-    sense = spent["IR read"] + spent["controllers"]
+    sense = spent["IR read"] + spent["controllers"] + spent["measuring"]
     parts = {"physics (mj_step)": spent["physics"], "IR read": spent["IR read"], "controllers": spent["controllers"],
+             "the runner's measuring and records": spent["measuring"],
              "the tick's copies": spent["tick"] - spent["physics"] - sense,
-             "the runner's measuring and records": wall - spent["tick"]}
+             "the runner's loop": wall - spent["tick"]}
     print(f"{args.robots} robots, {args.seeds} seeds, {args.arena:g} m, {args.seconds:g} simulated s on one thread: "
           f"{wall / ticks * 1e6:.0f} us a tick ({args.seconds / wall:.1f}x real time), the loop "
           f"{wall / spent['physics']:.2f} times its physics")

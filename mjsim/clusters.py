@@ -45,9 +45,11 @@ def cluster_labels(xy: np.ndarray, distance: float) -> np.ndarray:
     return labels
 
 
-def seed_centres(world) -> np.ndarray:
-    """World positions (n, 3) of the seeds' centres."""
-    return world.data.geom_xpos[world.seed_geom_ids]  # indexing with an array copies
+def seed_centres(world, frame=None) -> np.ndarray:
+    """World positions (n, 3) of the seeds' centres, in ``frame`` (anything with ``MjData``'s ``geom_xpos``:
+    a frozen copy, say) or by default in the world's data as it is now."""
+    frame = world.data if frame is None else frame
+    return frame.geom_xpos[world.seed_geom_ids]  # indexing with an array copies
 
 
 def seed_tilts(world) -> np.ndarray:

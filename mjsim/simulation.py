@@ -28,10 +28,11 @@ _NO_SENSORS = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
 
 
 class SensedState:
-    """What the robots' sensors read from the world, copied at one instant: poses for the IR rays, the
-    joint and barrier sensors, and the time."""
+    """The world copied at one instant: what the robots' sensors read from it (poses for the IR rays, the
+    joint and barrier sensors), the bodies' poses and positions for whoever watches (``Simulation.watch``),
+    and the time."""
 
-    ARRAYS = ("cam_xpos", "cam_xmat", "geom_xpos", "geom_xmat", "sensordata")  # named as in MjData
+    ARRAYS = ("cam_xpos", "cam_xmat", "geom_xpos", "geom_xmat", "sensordata", "xpos", "xmat", "qpos")  # as in MjData
 
     def __init__(self, data: mujoco.MjData):
         for name in self.ARRAYS:
@@ -140,6 +141,7 @@ class Simulation:
         if threaded not in (True, False, "auto"):
             raise ValueError(f"threaded is True, False or 'auto', not {threaded!r}")
         self.thread_choice = ThreadChoice() if threaded == "auto" else None
+        self._watcher = None
         self._deciding = None
         if threaded:
             self._deciding = HandOff(self._sense_and_decide)
@@ -185,8 +187,22 @@ class Simulation:
         if choice is not None:
             choice.ticked(time.perf_counter() - started)
 
+    def watch(self, watcher: Callable[[SensedState, int], None] | None) -> None:
+        """Show ``watcher(state, ticks)`` the world at the start of every tick from the next on, frozen as the
+        robots sense it, with the ticks done so far; None stops it.
+
+        It is called before the controllers decide, so it sees them as they were at the end of the tick
+        before, and on the thread that senses: beside the physics where there are two. So measuring the
+        world costs the physics no time. The world after the last tick is seen by no tick:
+        ``watcher(SensedState(sim.data), sim.ticks)`` shows it.
+        """
+        self._watcher = watcher
+
     def _sense_and_decide(self) -> None:
-        """The robots' IR counts from the frozen state, then (at their period) the controllers' step."""
+        """The watcher's look at the frozen state, the robots' IR counts from it, then (at their period) the
+        controllers' step."""
+        if self._watcher is not None:
+            self._watcher(self.sensed, self.ticks)
         self._hand_out_ir()
         if self.controllers is not None and self.ticks % self.ticks_per_control == 0:
             for robot, controller in zip(self.robots, self.controllers):

@@ -117,10 +117,12 @@ class World:
         self.data.qvel[vadr:vadr + 6] = 0.0
         mujoco.mj_forward(self.model, self.data)
 
-    def robot_poses(self) -> np.ndarray:
-        """(n, 3): x, y and heading (rad) of every robot."""
-        xpos = self.data.xpos[self.robot_body_ids]
-        xmat = self.data.xmat[self.robot_body_ids].reshape(-1, 3, 3)
+    def robot_poses(self, frame=None) -> np.ndarray:
+        """(n, 3): x, y and heading (rad) of every robot, in ``frame`` (anything with ``MjData``'s ``xpos``
+        and ``xmat``: a frozen copy, say) or by default in the world's data as it is now."""
+        frame = self.data if frame is None else frame
+        xpos = frame.xpos[self.robot_body_ids]
+        xmat = frame.xmat[self.robot_body_ids].reshape(-1, 3, 3)
         heading = np.arctan2(xmat[:, 1, 0], xmat[:, 0, 0])
         return np.column_stack([xpos[:, 0], xpos[:, 1], heading])
 

@@ -68,6 +68,39 @@ def test_the_second_thread_changes_nothing_but_the_speed():
         assert plain[1:] == other[1:]
 
 
+@pytest.mark.parametrize("threaded", [False, True])
+def test_a_watcher_sees_every_tick_start_frozen_and_the_controllers_before_they_decide(threaded):
+    n_ticks = 300
+    def controllers():
+        return [ClusteringController(np.random.default_rng(i)) for i in range(2)]
+
+    def world():
+        return build_world(WorldConfig(arena=0.6, robots=2, seeds=6, seed=8), np.random.default_rng(8))
+
+    plain = Simulation(world(), np.random.default_rng(8), controllers())
+    expected = []
+    for _ in range(n_ticks):
+        expected.append((plain.ticks, plain.data.qpos.copy(), [c.behaviour_name for c in plain.controllers],
+                         [len(c.decisions) for c in plain.controllers]))
+        plain.tick()
+    watched = Simulation(world(), np.random.default_rng(8), controllers(), threaded=threaded)
+    seen = []
+    watched.watch(lambda state, ticks: seen.append((ticks, state.qpos.copy(),
+                                                    [c.behaviour_name for c in watched.controllers],
+                                                    [len(c.decisions) for c in watched.controllers])))
+    for _ in range(n_ticks):
+        watched.tick()
+    assert [s[0] for s in seen] == list(range(n_ticks))
+    for (ticks, qpos, behaviours, decisions), (ticks_seen, qpos_seen, behaviours_seen, decisions_seen) in zip(
+            expected, seen):
+        assert np.array_equal(qpos, qpos_seen), f"tick {ticks}"
+        assert (behaviours, decisions) == (behaviours_seen, decisions_seen)
+    assert len({tuple(s[2]) for s in seen}) > 1, "the controllers changed behaviour within the ticks watched"
+    watched.watch(None)
+    watched.tick()
+    assert len(seen) == n_ticks
+
+
 def test_the_thread_choice_keeps_the_faster_way():
     def choose(choice, seconds_threaded, seconds_plain, ticks):
         for _ in range(ticks):

@@ -19,7 +19,9 @@ Besides the time series and the poses, a replication records what the PFSM needs
 - **occupancy**: every second, each robot's robot-second by whether it carries a seed, the number of
   clusters and the seeds on the floor.
 
-Measuring reads the world's ground truth; the controllers still see only their sensors.
+Measuring reads the world's ground truth; the controllers still see only their sensors. It reads the world
+as it is frozen at the start of each tick (``mjsim.Simulation.watch``), on the thread that senses, so that
+where there are two it costs the physics no time; the records are the same either way.
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ from experiments.experiment import Experiment
 from experiments.records import (DONE_MARKER, ENCOUNTER_COLUMNS, OCCUPANCY_COLUMNS, TIMESERIES_COLUMNS, RunFolder,
                                  last_at, write_csv, write_json)
 from mjsim.clusters import held_up, measure, seed_centres
-from mjsim.simulation import SENSING_PERIOD, Simulation
+from mjsim.simulation import SENSING_PERIOD, SensedState, Simulation
 from mjsim.world import WorldConfig, build_world
 
 
@@ -134,12 +136,12 @@ class EncounterLog:
         seeds = np.flatnonzero(self.holder == robot)
         return int(seeds[0]) if len(seeds) else None
 
-    def update(self, now: float, held: np.ndarray, was_held: np.ndarray, centres: np.ndarray,
+    def update(self, now: float, held: np.ndarray, was_held: np.ndarray, centres: np.ndarray, frame,
                changed: bool = True) -> None:
         """Called every tick with the seeds held up now and at the tick before (``changed``: whether they
-        differ), and their centres."""
+        differ), their centres, and the world they were measured in (``mjsim.SensedState``)."""
         if changed:
-            robots = self.world.robot_poses()[:, :2]
+            robots = self.world.robot_poses(frame)[:, :2]
             for seed in np.flatnonzero(held & ~was_held):
                 distance = np.linalg.norm(robots - centres[seed, :2], axis=1)
                 self.holder[seed] = int(np.argmin(distance)) if distance.min() < HOLD_REACH else -1
@@ -166,7 +168,7 @@ class EncounterLog:
             if not len(others) or np.min(np.linalg.norm(centres[others, :2] - centres[seed, :2], axis=1)) \
                     > self.distance:
                 self.rows.append([self.replication, dropped, robot, True, 0, "built", stats.n_clusters])
-        poses = self.world.robot_poses()
+        poses = self.world.robot_poses(frame)
         for r, controller in enumerate(controllers):
             if ending[r]:
                 self._end(r, stats)
@@ -218,53 +220,63 @@ def run_replication(experiment: Experiment, index: int, progress: Callable[[floa
     result = Replication(index=index)
     log = EncounterLog(sim, index, experiment.cluster_distance)
     occupancy: collections.Counter = collections.Counter()
-    centres = seed_centres(world)
-    carried = held_up(centres)
+    carried = None
     counts = {"pickups": 0, "drops": 0}
     behaviours: collections.Counter = collections.Counter()
-
-    def record(stats):
-        result.rows.append([index, round(sim.time, 6), stats.mean_cluster_size, stats.n_clusters,
-                            stats.largest_cluster, stats.carried, counts["pickups"], counts["drops"]])
-
-    def record_pose():
-        result.pose_times.append(round(sim.time, 6))
-        result.poses.append(world.data.qpos.copy())
-        result.pose_behaviours.append([BEHAVIOURS.index(c.behaviour_name) if c.behaviour_name in BEHAVIOURS else -1
-                                       for c in controllers])
-        result.pose_carrying.append([log.holds(r) is not None for r in range(len(controllers))])
-
-    record(measure(centres, experiment.cluster_distance))
-    record_pose()
     ticks = int(round(experiment.duration / SENSING_PERIOD))
     per_row = int(round(experiment.record_every / SENSING_PERIOD))
     per_occupancy = int(round(OCCUPANCY_PERIOD / SENSING_PERIOD))
     per_pose = max(1, int(round(experiment.pose_period / SENSING_PERIOD)))
-    for tick in range(1, ticks + 1):
-        sim.tick()
-        centres = seed_centres(world)
-        now = held_up(centres)
-        changed = bool((now != carried).any())
+
+    def record(now, stats):
+        result.rows.append([index, round(now, 6), stats.mean_cluster_size, stats.n_clusters,
+                            stats.largest_cluster, stats.carried, counts["pickups"], counts["drops"]])
+
+    def record_pose(now, frame):
+        result.pose_times.append(round(now, 6))
+        result.poses.append(frame.qpos.copy())
+        result.pose_behaviours.append([BEHAVIOURS.index(c.behaviour_name) if c.behaviour_name in BEHAVIOURS else -1
+                                       for c in controllers])
+        result.pose_carrying.append([log.holds(r) is not None for r in range(len(controllers))])
+
+    def observe(frame, tick):
+        """The world (``frame``) and the controllers at the end of tick ``tick``, the start for tick 0."""
+        nonlocal carried
+        now = tick * SENSING_PERIOD
+        centres = seed_centres(world, frame)
+        held = held_up(centres)
+        if tick == 0:
+            carried = held
+            record(now, measure(centres, experiment.cluster_distance))
+            record_pose(now, frame)
+            return
+        changed = bool((held != carried).any())
         if changed:
-            counts["pickups"] += int(np.count_nonzero(now & ~carried))
-            counts["drops"] += int(np.count_nonzero(~now & carried))
-        log.update(sim.time, now, carried, centres, changed)
-        carried = now
+            counts["pickups"] += int(np.count_nonzero(held & ~carried))
+            counts["drops"] += int(np.count_nonzero(~held & carried))
+        log.update(now, held, carried, centres, frame, changed)
+        carried = held
         for c in controllers:
             behaviours[c.behaviour_name] += 1
         last = tick == ticks
         if tick % per_row == 0 or tick % per_occupancy == 0 or last:
             stats = measure(centres, experiment.cluster_distance)
             if tick % per_row == 0 or last:
-                record(stats)
+                record(now, stats)
             if tick % per_occupancy == 0:
                 floor = len(centres) - stats.carried
                 for r in range(len(controllers)):
                     occupancy[(log.holds(r) is not None, stats.n_clusters, floor)] += OCCUPANCY_PERIOD
-                if progress is not None:
-                    progress(OCCUPANCY_PERIOD)
         if tick % per_pose == 0:
-            record_pose()
+            record_pose(now, frame)
+
+    sim.watch(observe)  # each tick's end is seen at the next tick's start, beside its physics
+    for tick in range(1, ticks + 1):
+        sim.tick()
+        if progress is not None and tick % per_occupancy == 0:
+            progress(OCCUPANCY_PERIOD)
+    sim.watch(None)
+    observe(SensedState(world.data), ticks)
     result.encounters = log.rows
     result.occupancy = [[index, carrying, k, floor, seconds]
                         for (carrying, k, floor), seconds in sorted(occupancy.items())]
