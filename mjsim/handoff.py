@@ -24,7 +24,7 @@ from numba import types
 
 SPIN_SECONDS = 0.002  # how long a side polls before it sleeps: more than a tick at 10 robots
 GRACE_SECONDS = 20e-6  # how long the worker waits, once handed a task, for the caller to let go of the GIL
-SLEEP_CHECK_SECONDS = 0.001  # how often a sleeping side looks at the counter it waits on
+SLEEP_CHECK_SECONDS = 0.001  # how often a sleeping caller looks at the count of tasks done
 
 _sched_yield = types.ExternalFunction("sched_yield", types.int32())
 _HANDED, _DONE = 0, 1  # the counters: tasks handed over, tasks done
@@ -79,9 +79,12 @@ class _Shared:
             self.wake[which].set()
 
     def sleep_until(self, which: int, value: int) -> None:
+        # The worker may count a task done from compiled code just as the caller falls asleep, with no one
+        # to wake it: so the caller looks again now and then. The caller hands tasks over in Python only.
+        timeout = SLEEP_CHECK_SECONDS if which == _DONE else None
         self.asleep[which] = True
         while self.counts[which] < value:
-            self.wake[which].wait(SLEEP_CHECK_SECONDS)
+            self.wake[which].wait(timeout)
             self.wake[which].clear()
         self.asleep[which] = False
 
