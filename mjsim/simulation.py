@@ -51,8 +51,8 @@ class ThreadChoice:
     second thread, or all on one.
 
     A second thread hides the robots' work behind the physics (``mjsim.handoff`` hands it over and back
-    without waking a thread), but where two busy threads slow each other down (two cores that share one, a
-    machine already loaded) that can cost more than it hides. So ``ticked`` is told how long each tick
+    without waking a thread), but where two busy threads slow each other down (two hyperthreads of one
+    core, a machine already loaded) that can cost more than it hides. So ``ticked`` is told how long each tick
     took, and the choice times windows of ``WINDOW`` ticks, the other way and the way it goes in turns,
     ``PAIRS`` times each, after the first ``WARM_UP`` ticks (slower whichever way they go: code and caches
     warm up) and then every ``RECHECK`` ticks (the load of a shared machine changes). It keeps the way it
@@ -192,8 +192,8 @@ class Simulation:
         robots sense it, with the ticks done so far; None stops it.
 
         It is called before the controllers decide, so it sees them as they were at the end of the tick
-        before, and on the thread that senses: beside the physics where there are two. So measuring the
-        world costs the physics no time. The world after the last tick is seen by no tick:
+        before, and on the thread that senses: where there are two, beside the physics, which its measuring
+        then costs no time. The world after the last tick is seen by no tick:
         ``watcher(SensedState(sim.data), sim.ticks)`` shows it.
         """
         self._watcher = watcher
