@@ -9,10 +9,12 @@ slow way. A thread that asks for the GIL while the other holds it sleeps too, so
 done from compiled code, after letting go of the GIL, and once handed a task waits ``GRACE_SECONDS`` for
 the caller to let go of it in the call that follows (the physics' step). The counters are read without the
 GIL; what the task reads and writes passes between the threads through the GIL's hand-over, which orders
-memory. POSIX only (``sched_yield``).
+memory. POSIX only (``sched_yield``): ``available()`` says whether it works here.
 """
+
 from __future__ import annotations
 
+import ctypes
 import threading
 import time
 import weakref
@@ -59,6 +61,16 @@ def _polls_in(seconds: float) -> int:
     started = time.perf_counter()
     _poll(counts, _HANDED, 1, polls, 0)
     return max(1, int(polls * seconds / max(time.perf_counter() - started, 1e-9)))
+
+
+def available() -> bool:
+    """Whether the hand-off works on this machine: its compiled polls call the C library's ``sched_yield``
+    (asked of the process's own symbols first, since compiled code that calls a missing one ends the process)."""
+    try:
+        ctypes.CDLL(None).sched_yield
+    except (AttributeError, OSError, TypeError):  # no such symbol, or no C library to ask (Windows)
+        return False
+    return True
 
 
 class _Shared:

@@ -19,7 +19,7 @@ from typing import Callable, Sequence
 import mujoco
 import numpy as np
 
-from mjsim.handoff import HandOff
+from mjsim import handoff
 from mjsim.ir import IRParameters, IRSensors
 from mjsim.khepera import Khepera
 
@@ -118,8 +118,9 @@ class Simulation:
       ir_params: the IR model's parameters.
       nominal_ir: gain 1, no noise (calibration).
       threaded: let the robots sense and decide on a second thread while the physics steps (True), or
-        not (False), or time both as it goes and keep the faster ("auto", ``ThreadChoice``). It changes the
-        speed only; leave it off when other processes already keep every core busy.
+        not (False), or time both as it goes and keep the faster ("auto", ``ThreadChoice``; one thread where
+        ``mjsim.handoff.available()`` is False). It changes the speed only; leave it off when other processes
+        already keep every core busy.
     """
 
     def __init__(self, world, rng: np.random.Generator, controllers: Sequence | None = None,
@@ -140,11 +141,13 @@ class Simulation:
         self.ticks = 0
         if threaded not in (True, False, "auto"):
             raise ValueError(f"threaded is True, False or 'auto', not {threaded!r}")
+        if threaded == "auto" and not handoff.available():
+            threaded = False
         self.thread_choice = ThreadChoice() if threaded == "auto" else None
         self._watcher = None
         self._deciding = None
         if threaded:
-            self._deciding = HandOff(self._sense_and_decide)
+            self._deciding = handoff.HandOff(self._sense_and_decide)
         self.sense()
 
     @property

@@ -5,7 +5,12 @@ import threading
 
 import pytest
 
+from mjsim import handoff
 from mjsim.handoff import HandOff
+
+
+def test_it_works_on_this_machine():
+    assert handoff.available()
 
 
 class Counter:
