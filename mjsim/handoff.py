@@ -52,15 +52,15 @@ def _count_and_poll(counts, counted, which, value, polls, then):
     return _poll(counts, which, value, polls, then)
 
 
-def _polls_in(seconds: float) -> int:
-    """About how many polls take ``seconds`` on this machine now."""
+def _seconds_a_poll() -> float:
+    """About how long a poll takes on this machine now."""
     counts = np.zeros(2, np.int64)
     _count_and_poll(counts, _DONE, _HANDED, 1, 1, 0)  # both compiled (or loaded from the cache) before the
     _poll(counts, _HANDED, 1, 1, 0)  # timing and the first task
     polls = 1000
     started = time.perf_counter()
     _poll(counts, _HANDED, 1, polls, 0)
-    return max(1, int(polls * seconds / max(time.perf_counter() - started, 1e-9)))
+    return max(time.perf_counter() - started, 1e-9) / polls
 
 
 def available() -> bool:
@@ -78,8 +78,9 @@ class _Shared:
 
     def __init__(self, spin_seconds: float, grace_seconds: float):
         self.counts = np.zeros(2, np.int64)
-        self.polls = _polls_in(spin_seconds)
-        self.grace = _polls_in(grace_seconds) if grace_seconds > 0 else 0
+        a_poll = _seconds_a_poll()
+        self.polls = max(1, int(spin_seconds / a_poll))
+        self.grace = int(grace_seconds / a_poll)
         self.asleep = [False, False]  # by counter: whether the side waiting on it sleeps
         self.wake = [threading.Event(), threading.Event()]
         self.error: BaseException | None = None

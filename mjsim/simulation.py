@@ -32,16 +32,17 @@ class SensedState:
     joint and barrier sensors), the bodies' poses and positions for whoever watches (``Simulation.watch``),
     and the time."""
 
-    ARRAYS = ("cam_xpos", "cam_xmat", "geom_xpos", "geom_xmat", "sensordata", "xpos", "xmat", "qpos")  # as in MjData
+    SENSED = ("cam_xpos", "cam_xmat", "geom_xpos", "geom_xmat", "sensordata")  # named as in MjData
+    WATCHED = ("xpos", "xmat", "qpos")
 
     def __init__(self, data: mujoco.MjData):
-        for name in self.ARRAYS:
+        for name in self.SENSED + self.WATCHED:
             setattr(self, name, getattr(data, name).copy())
         self.time = float(data.time)
 
-    def take(self, data: mujoco.MjData) -> None:
-        """Copy the world's state now."""
-        for name in self.ARRAYS:
+    def take(self, data: mujoco.MjData, watched: bool = True) -> None:
+        """Copy the world's state now; the ``WATCHED`` arrays only if ``watched``."""
+        for name in (self.SENSED + self.WATCHED) if watched else self.SENSED:
             np.copyto(getattr(self, name), getattr(data, name))
         self.time = float(data.time)
 
@@ -176,7 +177,7 @@ class Simulation:
         choice = self.thread_choice
         started = time.perf_counter() if choice is not None else 0.0
         np.copyto(self.data.ctrl, self._commands)
-        self.sensed.take(self.data)
+        self.sensed.take(self.data, watched=self._watcher is not None)
         if self._deciding is None or (choice is not None and not choice.threaded):
             self._step_physics()
             self._sense_and_decide()
