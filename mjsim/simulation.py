@@ -61,6 +61,12 @@ class ThreadChoice:
     a shared machine a window can take a fifth longer than the next for no reason of its own, and a choice
     on the sums of two windows each way took the slower way at a quarter of its checks.
     ``threaded`` is the way the next tick goes. The choice changes only the speed, never the trajectory.
+
+    ``spare_core``, if given, says whether this process may take a second core now: where other processes
+    share the machine (the workers of ``khepera run``), a second thread pays only once they leave a core
+    idle. While it says no, the choice goes on one thread and times nothing, asking again every
+    ``ASK_EVERY`` ticks; once it says yes, the choice goes on as a new one starts: on two threads, checked
+    after ``WARM_UP`` ticks. It is asked too before each recheck.
     """
 
     WINDOW = 50  # ticks timed in a row: 1 s of simulated time
@@ -68,9 +74,12 @@ class ThreadChoice:
     RECHECK = 6000  # ticks between checks: two simulated minutes
     MARGIN = 0.05  # the other way must be this much faster in every pair to be taken
     WARM_UP = 50  # ticks before the first check
+    ASK_EVERY = 250  # ticks between asking ``spare_core`` while it says no: 5 simulated seconds
 
-    def __init__(self):
-        self._kept = True  # the way chosen
+    def __init__(self, spare_core: Callable[[], bool] | None = None):
+        self._spare_core = spare_core
+        self._held_back = spare_core is not None and not spare_core()  # one thread, untimed, till a core is spare
+        self._kept = not self._held_back  # the way chosen
         self._plan: list[bool] = []  # the ways the next windows are timed
         self._timed = {True: [], False: []}  # the windows' times, each way, in order
         self._window = 0.0
@@ -89,8 +98,14 @@ class ThreadChoice:
         """A tick took ``seconds`` the way ``threaded`` said."""
         if not self._plan:
             self._settled += 1
-            if self._settled >= self.RECHECK:
-                self._plan = self._check_plan()
+            if self._held_back:
+                if self._settled % self.ASK_EVERY == 0 and self._spare_core():  # as a new choice from here
+                    self._held_back, self._kept, self._settled = False, True, self.RECHECK - self.WARM_UP
+            elif self._settled >= self.RECHECK:
+                if self._spare_core is not None and not self._spare_core():
+                    self._held_back, self._kept, self._settled = True, False, 0
+                else:
+                    self._plan = self._check_plan()
             return
         self._window += seconds
         self._count += 1
@@ -119,9 +134,9 @@ class Simulation:
       ir_params: the IR model's parameters.
       nominal_ir: gain 1, no noise (calibration).
       threaded: let the robots sense and decide on a second thread while the physics steps (True), or
-        not (False), or time both as it goes and keep the faster ("auto", ``ThreadChoice``; one thread where
-        ``mjsim.handoff.available()`` is False). It changes the speed only; leave it off when other processes
-        already keep every core busy.
+        not (False), or time both as it goes and keep the faster ("auto", or a ``ThreadChoice`` of one's
+        own, one told whether a core is spare, say; one thread where ``mjsim.handoff.available()`` is
+        False). It changes the speed only; leave it off when other processes keep every core busy.
     """
 
     def __init__(self, world, rng: np.random.Generator, controllers: Sequence | None = None,
@@ -140,14 +155,16 @@ class Simulation:
         self.steps_per_tick = _whole_ratio(SENSING_PERIOD, self.model.opt.timestep, "sensing period", "timestep")
         self.ticks_per_control = _whole_ratio(control_period, SENSING_PERIOD, "control period", "sensing period")
         self.ticks = 0
-        if threaded not in (True, False, "auto"):
-            raise ValueError(f"threaded is True, False or 'auto', not {threaded!r}")
-        if threaded == "auto" and not handoff.available():
+        if isinstance(threaded, str) and threaded == "auto":
+            threaded = ThreadChoice()
+        if not isinstance(threaded, (bool, ThreadChoice)):
+            raise ValueError(f"threaded is True, False, 'auto' or a ThreadChoice, not {threaded!r}")
+        if isinstance(threaded, ThreadChoice) and not handoff.available():
             threaded = False
-        self.thread_choice = ThreadChoice() if threaded == "auto" else None
+        self.thread_choice = threaded if isinstance(threaded, ThreadChoice) else None
         self._watcher = None
         self._deciding = None
-        if threaded:
+        if threaded is True or self.thread_choice is not None:
             self._deciding = handoff.HandOff(self._sense_and_decide)
         self.sense()
 

@@ -1,6 +1,7 @@
 """The runner: resuming after an interruption, isolating a failing run, and the Ray backend."""
 
 import json
+import os
 
 import pytest
 
@@ -97,3 +98,29 @@ def test_the_ray_backend_runs_a_tiny_sweep_on_a_local_ray(uninterrupted, tmp_pat
     run_model(TINY, model, tmp_path / "local", progress=False)
     assert (tmp_path / "ray" / "timeseries.csv").read_bytes() == (tmp_path / "local" / "timeseries.csv").read_bytes()
     assert json.loads((tmp_path / "ray" / "run.json").read_text())["backend"] == "ray"
+
+
+def test_a_worker_takes_a_second_thread_once_the_other_tasks_leave_it_a_core(monkeypatch):
+    from experiments.runner import backends
+    from mjsim.simulation import ThreadChoice
+
+    running = {"another task": 1}  # as the workers' shared dict holds the tasks running
+    seen = {}
+
+    def execute(task, progress, threaded, threads):
+        choice = seen["choice"] = threaded
+        seen["running"] = dict(running)
+        seen["while both run"] = choice.threaded
+        del running["another task"]  # it finished
+        for _ in range(ThreadChoice.ASK_EVERY):
+            choice.ticked(1.0)
+        seen["once alone"] = choice.threaded
+        return "result"
+
+    monkeypatch.setattr(runner, "execute", execute)
+    monkeypatch.setattr(os, "cpu_count", lambda: 2)
+    assert backends._guarded(None, None, 7, False, running) == ("result", None)
+    assert isinstance(seen["choice"], ThreadChoice)
+    assert seen["running"] == {"another task": 1, 7: os.getpid()}
+    assert seen["while both run"] is False and seen["once alone"] is True
+    assert running == {}  # the task counted itself out

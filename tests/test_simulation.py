@@ -127,3 +127,40 @@ def test_the_thread_choice_is_not_swayed_by_one_slow_window():
         stalled = tick // ThreadChoice.WINDOW == 3
         choice.ticked((3.0 if stalled else 0.9) if choice.threaded else 1.0)
     assert choice.threaded is True
+
+
+def test_the_thread_choice_keeps_to_one_thread_till_a_core_is_spare():
+    spare = [False]
+    asked = []
+
+    def spare_core():
+        asked.append(True)
+        return spare[0]
+
+    choice = ThreadChoice(spare_core=spare_core)
+    check = 2 * ThreadChoice.PAIRS * ThreadChoice.WINDOW
+    for _ in range(3 * ThreadChoice.ASK_EVERY + ThreadChoice.RECHECK):  # past where it would check
+        assert choice.threaded is False
+        choice.ticked(1.0)
+    assert len(asked) == 1 + (3 * ThreadChoice.ASK_EVERY + ThreadChoice.RECHECK) // ThreadChoice.ASK_EVERY
+    spare[0] = True
+    for _ in range(ThreadChoice.ASK_EVERY):  # asked again: on two threads from there, as a new choice
+        choice.ticked(1.0)
+    assert choice.threaded is True
+    for _ in range(ThreadChoice.WARM_UP + check):  # and checked as a new choice is
+        choice.ticked(0.9 if choice.threaded else 1.0)
+    assert choice.threaded is True
+    spare[0] = False  # another process took the core back: one thread from the next recheck
+    for _ in range(ThreadChoice.RECHECK):
+        choice.ticked(0.5 if choice.threaded else 1.0)
+    assert choice.threaded is False
+
+
+def test_a_simulation_takes_a_thread_choice_of_ones_own(rng):
+    world = build_world(WorldConfig(arena=0.6, robots=1, seeds=2, seed=8), rng)
+    choice = ThreadChoice(spare_core=lambda: False)
+    sim = Simulation(world, rng, threaded=choice)
+    assert sim.thread_choice is choice and choice.threaded is False
+    sim.run(0.2)
+    with pytest.raises(ValueError, match="ThreadChoice"):
+        Simulation(world, rng, threaded="always")

@@ -7,6 +7,7 @@ raised. A task's failure never stops the others.
 
 from __future__ import annotations
 
+import functools
 import multiprocessing
 import os
 import time
@@ -59,14 +60,30 @@ def _in_process(tasks, advance, finished) -> None:
         finished(task, result, None, reported[0])
 
 
-def _guarded(task, queue, key, threaded):
-    """Run a task in a worker process; failures come back as text, so that any error crosses over."""
-    from experiments.runner import execute
+def _guarded(task, queue, key, threaded, running):
+    """Run a task in a worker process; failures come back as text, so that any error crosses over.
 
+    ``running`` (a manager's dict, shared by the workers) holds the tasks running now. With ``threaded``
+    False, a replication still takes a second thread once the tasks left running leave it a core (the
+    last of a run's replications, that would otherwise run on one core beside an idle one).
+    """
+    from experiments.runner import execute
+    from mjsim.simulation import ThreadChoice
+
+    running[key] = os.getpid()
     try:
+        if threaded is False and (os.cpu_count() or 1) >= 2:
+            threaded = ThreadChoice(spare_core=functools.partial(_cores_to_spare, running, os.cpu_count()))
         return execute(task, lambda seconds: queue.put((key, seconds)), threaded=threaded, threads=1), None
     except Exception as error:
         return None, _describe(error) + "\n" + traceback.format_exc(limit=-3)
+    finally:
+        running.pop(key, None)
+
+
+def _cores_to_spare(running, cores: int) -> bool:
+    """Whether every task running now could have two cores."""
+    return 2 * len(running) <= cores
 
 
 def _leave_interrupts_to_the_parent() -> None:
@@ -82,10 +99,10 @@ def _processes(tasks, jobs: int, advance, finished) -> None:
     threaded = second_thread(jobs)
     context = multiprocessing.get_context("spawn")
     with context.Manager() as manager:
-        queue = manager.Queue()
+        queue, running = manager.Queue(), manager.dict()
         pool = context.Pool(jobs, initializer=_leave_interrupts_to_the_parent)
         try:
-            pending = {key: (task, pool.apply_async(_guarded, (task, queue, key, threaded)))
+            pending = {key: (task, pool.apply_async(_guarded, (task, queue, key, threaded, running)))
                        for key, task in enumerate(tasks)}
             reported = dict.fromkeys(pending, 0.0)
 
