@@ -184,7 +184,7 @@ def cast(cams, cam_xpos, cam_xmat, local_directions, sensor_robot, geoms, kind, 
             cam = cams[s]
             spread = max(spread, np.sqrt((cam_xpos[cam, 0] - gx) ** 2 + (cam_xpos[cam, 1] - gy) ** 2
                                          + (cam_xpos[cam, 2] - gz) ** 2))
-        n_group = 0
+        n_group = np.int64(0)  # from a literal 0, numba compiles _cast_sensor twice: 3.5 s more of a first run
         for i in range(n_geoms):
             if owner[i] == robot:
                 continue
