@@ -155,7 +155,7 @@ class Simulation:
         self.steps_per_tick = _whole_ratio(SENSING_PERIOD, self.model.opt.timestep, "sensing period", "timestep")
         self.ticks_per_control = _whole_ratio(control_period, SENSING_PERIOD, "control period", "sensing period")
         self.ticks = 0
-        if isinstance(threaded, str) and threaded == "auto":
+        if threaded == "auto":
             threaded = ThreadChoice()
         if not isinstance(threaded, (bool, ThreadChoice)):
             raise ValueError(f"threaded is True, False, 'auto' or a ThreadChoice, not {threaded!r}")

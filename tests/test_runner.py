@@ -119,7 +119,7 @@ def test_a_worker_takes_a_second_thread_once_the_other_tasks_leave_it_a_core(mon
 
     monkeypatch.setattr(runner, "execute", execute)
     monkeypatch.setattr(os, "cpu_count", lambda: 2)
-    assert backends._guarded(None, None, 7, False, running) == ("result", None)
+    assert backends._guarded(None, None, 7, running) == ("result", None)
     assert isinstance(seen["choice"], ThreadChoice)
     assert seen["running"] == {"another task": 1, 7: os.getpid()}
     assert seen["while both run"] is False and seen["once alone"] is True

@@ -60,20 +60,19 @@ def _in_process(tasks, advance, finished) -> None:
         finished(task, result, None, reported[0])
 
 
-def _guarded(task, queue, key, threaded, running):
+def _guarded(task, queue, key, running):
     """Run a task in a worker process; failures come back as text, so that any error crosses over.
 
-    ``running`` (a manager's dict, shared by the workers) holds the tasks running now. With ``threaded``
-    False, a replication still takes a second thread once the tasks left running leave it a core (the
-    last of a run's replications, that would otherwise run on one core beside an idle one).
+    ``running`` (a manager's dict, shared by the workers) holds the tasks running now. A replication takes
+    a second thread while every task running could have two cores (``three_d.two_cores_each``), asked as
+    it goes: so the last of a run's replications do not run on one core beside idle ones.
     """
     from experiments.runner import execute
     from mjsim.simulation import ThreadChoice
 
     running[key] = os.getpid()
     try:
-        if threaded is False and (os.cpu_count() or 1) >= 2:
-            threaded = ThreadChoice(spare_core=functools.partial(_cores_to_spare, running, os.cpu_count()))
+        threaded = ThreadChoice(spare_core=functools.partial(_two_cores_each, running))
         return execute(task, lambda seconds: queue.put((key, seconds)), threaded=threaded, threads=1), None
     except Exception as error:
         return None, _describe(error) + "\n" + traceback.format_exc(limit=-3)
@@ -81,9 +80,10 @@ def _guarded(task, queue, key, threaded, running):
         running.pop(key, None)
 
 
-def _cores_to_spare(running, cores: int) -> bool:
-    """Whether every task running now could have two cores."""
-    return 2 * len(running) <= cores
+def _two_cores_each(running) -> bool:
+    from experiments.runner.three_d import two_cores_each
+
+    return two_cores_each(len(running))
 
 
 def _leave_interrupts_to_the_parent() -> None:
@@ -94,15 +94,12 @@ def _leave_interrupts_to_the_parent() -> None:
 
 
 def _processes(tasks, jobs: int, advance, finished) -> None:
-    from experiments.runner.three_d import second_thread
-
-    threaded = second_thread(jobs)
     context = multiprocessing.get_context("spawn")
     with context.Manager() as manager:
         queue, running = manager.Queue(), manager.dict()
         pool = context.Pool(jobs, initializer=_leave_interrupts_to_the_parent)
         try:
-            pending = {key: (task, pool.apply_async(_guarded, (task, queue, key, threaded, running)))
+            pending = {key: (task, pool.apply_async(_guarded, (task, queue, key, running)))
                        for key, task in enumerate(tasks)}
             reported = dict.fromkeys(pending, 0.0)
 

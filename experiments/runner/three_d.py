@@ -77,7 +77,12 @@ class Replication:
 def second_thread(jobs: int = 1) -> bool | str:
     """How a replication among ``jobs`` running at once should use threads (``mjsim.Simulation``'s
     ``threaded``): "auto" (a second thread where it is faster) when each can have a second core, else one."""
-    return "auto" if 2 * jobs <= (os.cpu_count() or 1) else False
+    return "auto" if two_cores_each(jobs) else False
+
+
+def two_cores_each(tasks: int) -> bool:
+    """Whether ``tasks`` running at once on this machine could each have two cores."""
+    return 2 * tasks <= (os.cpu_count() or 1)
 
 
 def replication_seeds(experiment: Experiment) -> list[np.random.SeedSequence]:
