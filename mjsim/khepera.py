@@ -1,16 +1,18 @@
 """The Khepera-units interface to one simulated robot (``controllers.api.Khepera``).
 
 Reads come from the robot's simulated sensors only: the IR counts computed by ``mjsim.ir`` at the sensing
-rate, the wheel, arm and finger joint sensors, and the optical barrier rangefinder of ``khepera.xml``.
-Commands go to the robot's actuators, converted from Khepera units in ``mjsim.units``.
+rate, the wheel, arm and finger joint sensors, and the optical barrier rangefinder of ``khepera.xml``
+(``barrier_reading``, cast when it is read). Commands go to the robot's actuators, converted from Khepera
+units in ``mjsim.units``.
 
 By default both go straight to the world's ``MjData``. ``mjsim.Simulation`` hands every robot instead a
-copy of the sensor values frozen at the last sensing instant and a buffer for its commands, which it
-applies at the start of the next tick: so the physics can move the world on while the controllers decide.
+copy of the world frozen at the last sensing instant and a buffer for its commands, which it applies at
+the start of the next tick: so the physics can move the world on while the controllers decide.
 """
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 
 from mjsim import units
@@ -19,23 +21,39 @@ MAX_SPEED = units.MAX_SPEED_UNITS
 BARRIER_MARGIN = 0.0005  # m: the beam counts as cut when it stops this much short of the far pad
 
 
+def barrier_reading(model: mujoco.MjModel, data: mujoco.MjData, site: int) -> float:
+    """What a rangefinder sensor on ``site`` reads in ``data``'s poses: the distance (m) along the site's +z
+    to the first geom it meets, or -1 for none.
+
+    This is the ray MuJoCo casts for the sensor (``mj_ray`` from the site's position and z axis, every geom
+    group, static geoms included, the site's own body left out), on the poses of ``data``'s last
+    kinematics: given the poses a step computed, it reads what the sensor read in that step, bit for bit.
+    The world deletes the sensor itself (``mjsim.world``), which the physics would compute at every step.
+    """
+    axis = data.site_xmat[site].reshape(3, 3)[:, 2]
+    return mujoco.mj_ray(model, data, data.site_xpos[site], axis, None, 1, int(model.site_bodyid[site]), None)
+
+
 class Khepera:
     """One robot of a world; ``proximity`` returns what was last written by ``set_proximity``.
 
     Args:
       world: the built world.
       index: which of its robots.
-      sensordata: the array the robot's joint and barrier sensors are read from, laid out as
-        ``MjData.sensordata``; by default the world's own.
+      frame: the ``MjData`` the robot's sensors are read from: its ``sensordata`` for the joint sensors,
+        its ``site_xpos``, ``site_xmat``, ``geom_xpos`` and ``geom_xmat`` for the barrier's ray (a copy
+        frozen at the sensing instant, say); by default the world's own.
       ctrl: the array its commands are written to, laid out as ``MjData.ctrl``; by default the world's own.
     """
 
-    def __init__(self, world, index: int, sensordata: np.ndarray | None = None, ctrl: np.ndarray | None = None):
+    def __init__(self, world, index: int, frame: mujoco.MjData | None = None, ctrl: np.ndarray | None = None):
         self.world = world
         self.index = index
-        self._sensordata = world.data.sensordata if sensordata is None else sensordata
-        self._frozen = sensordata is not None
+        self._frame = world.data if frame is None else frame
+        self._sensordata = self._frame.sensordata
+        self._frozen = frame is not None
         self._encoders = None
+        self._barrier_cut = None
         self._ctrl = world.data.ctrl if ctrl is None else ctrl
         model, prefix = world.model, world.robot_prefixes[index]
         self.prefix = prefix
@@ -53,9 +71,9 @@ class Khepera:
         self._wheel_angles = [sensor("left_wheel_angle"), sensor("right_wheel_angle")]
         self._arm_angle = sensor("arm_angle")
         self._finger_openings = [sensor("left_finger_opening"), sensor("right_finger_opening")]
-        self._barrier = sensor("gripper_barrier")
+        self._barrier = model.site(prefix + "gripper_barrier").id
         # the beam starts inside the left pad, this far behind its inner face
-        self._barrier_start = abs(float(model.site_pos[model.site(prefix + "gripper_barrier").id][1]))
+        self._barrier_start = abs(float(model.site_pos[self._barrier][1]))
         finger_range = model.actuator_ctrlrange[self._fingers[0]]
         self._finger_open, self._finger_closed = float(finger_range[1]), float(finger_range[0])
         self._finger_middle = float(np.mean(finger_range))
@@ -69,6 +87,7 @@ class Khepera:
         """Called by the simulation at the sensing rate with this robot's 8 counts: a new sensing cycle."""
         self._proximity = tuple(counts)
         self._encoders = None
+        self._barrier_cut = None
 
     def proximity(self) -> tuple[int, ...]:
         return self._proximity
@@ -93,10 +112,15 @@ class Khepera:
 
     def object_in_gripper(self) -> bool:
         """The beam from one pad reaches something nearer than the other pad."""
+        if self._barrier_cut is not None:
+            return self._barrier_cut
         data, (left, right) = self._sensordata, self._finger_openings
         far_pad = float(data[left] + data[right]) + self._barrier_start
-        distance = float(data[self._barrier])
-        return 0.0 <= distance < far_pad - BARRIER_MARGIN
+        distance = barrier_reading(self.world.model, self._frame, self._barrier)
+        cut = 0.0 <= distance < far_pad - BARRIER_MARGIN
+        if self._frozen:
+            self._barrier_cut = cut
+        return cut
 
     # Commands ----------------------------------------------------------------------------------------
     def set_speed(self, left: int, right: int) -> None:

@@ -28,17 +28,22 @@ _NO_SENSORS = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
 
 
 class SensedState:
-    """The world copied at one instant: what the robots' sensors read from it (poses for the IR rays, the
-    joint and barrier sensors), the bodies' poses and positions for whoever watches (``Simulation.watch``),
-    and the time."""
+    """The world copied at one instant: what the robots' sensors read from it (poses for the IR rays and the
+    gripper barriers' ray, the joint sensors), the bodies' poses and positions for whoever watches
+    (``Simulation.watch``), and the time.
 
-    SENSED = ("cam_xpos", "cam_xmat", "geom_xpos", "geom_xmat", "sensordata")  # named as in MjData
-    WATCHED = ("xpos", "xmat", "qpos")
+    The arrays are those of ``frame``, an ``MjData`` of the world's model that holds only these copies: a
+    ray MuJoCo casts in it (``mjsim.khepera.barrier_reading``) sees the world as it was.
+    """
+
+    SENSED = ("cam_xpos", "cam_xmat", "geom_xpos", "geom_xmat", "site_xpos", "site_xmat", "sensordata")
+    WATCHED = ("xpos", "xmat", "qpos")  # all named as in MjData
 
     def __init__(self, data: mujoco.MjData):
+        self.frame = mujoco.MjData(data.model)
         for name in self.SENSED + self.WATCHED:
-            setattr(self, name, getattr(data, name).copy())
-        self.time = float(data.time)
+            setattr(self, name, getattr(self.frame, name))
+        self.take(data)
 
     def take(self, data: mujoco.MjData, watched: bool = True) -> None:
         """Copy the world's state now; the ``WATCHED`` arrays only if ``watched``."""
@@ -147,7 +152,7 @@ class Simulation:
         self.rng = rng
         self.sensed = SensedState(self.data)
         self._commands = self.data.ctrl.copy()
-        self.robots = [Khepera(world, i, self.sensed.sensordata, self._commands) for i in range(world.n_robots)]
+        self.robots = [Khepera(world, i, self.sensed.frame, self._commands) for i in range(world.n_robots)]
         self.ir = IRSensors(world, rng, ir_params, nominal=nominal_ir)
         if controllers is not None and len(controllers) != world.n_robots:
             raise ValueError(f"{len(controllers)} controllers for {world.n_robots} robots")
@@ -236,11 +241,11 @@ class Simulation:
     def _step_physics(self, in_one_call: bool = False) -> None:
         """The physics steps of one tick.
 
-        Nothing reads MuJoCo's sensors between ticks, and each gripper barrier (a rangefinder) casts a ray
-        at every step they are on, so by default they are computed on the last step only, in a second
-        call: 3.7 % fewer instructions. ``in_one_call`` steps the whole tick in one call, sensors on: the
-        Python between two calls needs the GIL, which the second thread may be holding. The dynamics do not
-        depend on the sensors, so the trajectory is the same either way.
+        Nothing reads MuJoCo's sensors (the joints') between ticks, so by default they are computed on the
+        last step only, in a second call: 0.4 % fewer instructions at 3 robots, 0.8 % at 10.
+        ``in_one_call`` steps the whole tick in one call, sensors on: the Python between two calls needs the
+        GIL, which the second thread may be holding. The dynamics do not depend on the sensors, so the
+        trajectory is the same either way.
         """
         if in_one_call or self.steps_per_tick == 1:
             mujoco.mj_step(self.model, self.data, nstep=self.steps_per_tick)

@@ -129,10 +129,12 @@ class World:
 
 def _robot_spec() -> mujoco.MjSpec:
     spec = mujoco.MjSpec.from_file(str(assets.ROBOT_XML))
-    # The IR sensors are cast by mjsim.ir (which skips the robot's own parts and knows surfaces);
-    # the plain-MuJoCo rangefinders would only cost time here.
+    # No rangefinder is computed by the physics. The IR sensors are cast by mjsim.ir (which skips the robot's
+    # own parts and knows surfaces); the gripper's barrier is cast by mjsim.khepera when a controller reads
+    # it, with mj_ray from the sensed state: the reading of the MJCF's sensor, bit for bit, which the physics
+    # would cast at every step of every tick, read or not.
     for sensor in list(spec.sensors):
-        if sensor.name.startswith("ir_"):
+        if sensor.type == mujoco.mjtSensor.mjSENS_RANGEFINDER:
             spec.delete(sensor)
     return spec
 

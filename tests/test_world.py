@@ -3,10 +3,12 @@
 import itertools
 import math
 
+import mujoco
 import numpy as np
 import pytest
 
-from mjsim import WorldConfig, WorldError, build_world
+from mjsim import WorldConfig, WorldError, assets, build_world
+from mjsim.khepera import barrier_reading
 from mjsim.world import ROBOT_CLEARANCE
 
 
@@ -80,3 +82,26 @@ def test_a_seed_knocked_over_stops_rolling():
     mujoco.mj_step(model, data, nstep=int(3.0 / model.opt.timestep))
     assert np.linalg.norm(data.qvel[qvel:qvel + 3]) < 1e-3
     assert 0.01 < data.qpos[qpos] + 0.2 < 0.15
+
+
+def test_the_barrier_cast_on_reading_is_what_the_mjcf_rangefinder_reads():
+    """The world deletes the gripper's rangefinder; ``barrier_reading`` casts its ray instead, bit for bit."""
+    model = mujoco.MjModel.from_xml_path(str(assets.MODELS_DIR / "scene.xml"))
+    data = mujoco.MjData(model)
+    site, sensor = model.site("gripper_barrier").id, model.sensor("gripper_barrier").id
+    seed = model.body("seed_0").pos
+    rng = np.random.default_rng(4)
+    readings = []
+    for _ in range(300):  # the robot about seed_0, its arm near the floor, its fingers anywhere
+        x, y, heading = seed[0] - 0.045 + rng.uniform(-0.02, 0.02), seed[1] + rng.uniform(-0.02, 0.02), \
+            rng.uniform(-0.6, 0.6)
+        data.qpos[:7] = [x, y, 0.0, math.cos(heading / 2), 0.0, 0.0, math.sin(heading / 2)]
+        data.qpos[model.joint("arm_lift").qposadr[0]] = rng.uniform(0.0, 0.3)
+        for finger in ("left_finger", "right_finger"):
+            data.qpos[model.joint(finger).qposadr[0]] = rng.uniform(*model.joint(finger).range)
+        mujoco.mj_forward(model, data)
+        reading = barrier_reading(model, data, site)
+        assert reading == data.sensordata[model.sensor_adr[sensor]]
+        readings.append(reading)
+    gaps = np.array(readings)
+    assert (gaps < 0.008).sum() > 10 and (gaps > 0.02).sum() > 10, "the seed cut the beam in some poses, not all"
