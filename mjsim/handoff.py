@@ -156,7 +156,10 @@ class HandOff:
     def finish(self) -> None:
         """Wait until the task handed over is done; raise what it raised."""
         shared = self._shared
-        if not _poll(shared.counts, _DONE, self._started, shared.polls, 0):
+        # Mostly the task is done by now. Seen from Python, that costs no compiled call, whose GIL taken
+        # back made half of a tick's wait here (7 us of 12): the worker counts a task done after it last let
+        # go of the GIL, which this thread then took, so what the task wrote is seen here too.
+        if shared.counts[_DONE] < self._started and not _poll(shared.counts, _DONE, self._started, shared.polls, 0):
             shared.sleep_until(_DONE, self._started)
         if shared.error is not None:
             error, shared.error = shared.error, None
