@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 DEFAULT_CLUSTER_DISTANCE = 0.03  # m between centres: a gap of 14 mm between 16 mm seeds, under one diameter
@@ -26,22 +27,51 @@ class ClusterStats:
 
 
 def cluster_labels(xy: np.ndarray, distance: float) -> np.ndarray:
-    """Connected components of the graph linking points closer than ``distance`` (single linkage)."""
-    n = len(xy)
+    """Connected components of the graph linking points (n, 2) closer than ``distance`` (single linkage):
+    a label per point, 0 to the number of components less one.
+
+    Compiled: the runner measures on the thread that senses, once a simulated second and at decisions, and
+    there the interpreted union-find took a median of 216 us a call at 20 seeds, its code cold each time.
+    """
+    xy = np.ascontiguousarray(xy, dtype=np.float64)
+    if xy.ndim != 2 or xy.shape[1] != 2:
+        raise ValueError(f"cluster_labels wants points (n, 2), not an array of shape {xy.shape}")
+    return _components(xy, float(distance))
+
+
+@numba.njit(cache=True, nogil=True)
+def _find(parent, i):
+    while parent[i] != i:
+        parent[i] = parent[parent[i]]
+        i = parent[i]
+    return i
+
+
+@numba.njit(cache=True, nogil=True)
+def _components(xy, distance):
+    """Union-find over the pairs in order, then the roots numbered in increasing order."""
+    n = xy.shape[0]
     parent = np.arange(n)
-
-    def find(i):
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
-    if n:
-        close = np.linalg.norm(xy[:, None, :] - xy[None, :, :], axis=2) <= distance
-        for i, j in zip(*np.nonzero(np.triu(close, 1))):
-            parent[find(i)] = find(j)
-    roots = np.array([find(i) for i in range(n)], dtype=int)
-    _, labels = np.unique(roots, return_inverse=True)
+    for i in range(n):
+        for j in range(i + 1, n):
+            dx, dy = xy[i, 0] - xy[j, 0], xy[i, 1] - xy[j, 1]
+            if np.sqrt(dx * dx + dy * dy) <= distance:
+                root = _find(parent, j)
+                parent[_find(parent, i)] = root
+    roots = np.empty(n, np.int64)
+    number = np.empty(n, np.int64)
+    number[:] = -1
+    for i in range(n):
+        roots[i] = _find(parent, i)
+        number[roots[i]] = 0
+    count = 0
+    for r in range(n):
+        if number[r] == 0:
+            number[r] = count
+            count += 1
+    labels = np.empty(n, np.int64)
+    for i in range(n):
+        labels[i] = number[roots[i]]
     return labels
 
 
@@ -67,12 +97,38 @@ def measure(centres: np.ndarray, distance: float = DEFAULT_CLUSTER_DISTANCE) -> 
     """Cluster statistics from the seeds' centres (n, 3)."""
     if distance <= 0:
         raise ValueError(f"the cluster distance must be positive, not {distance}")
-    carried = held_up(centres)
-    labels = np.full(len(centres), -1, dtype=int)
-    floor = np.flatnonzero(~carried)
-    if len(floor) == 0:
-        return ClusterStats(float("nan"), 0, 0, int(carried.sum()), labels)
-    labels[floor] = cluster_labels(centres[floor, :2], distance)
-    sizes = np.bincount(labels[floor])
-    return ClusterStats(mean_cluster_size=len(floor) / len(sizes), n_clusters=len(sizes),
-                        largest_cluster=int(sizes.max()), carried=int(carried.sum()), labels=labels)
+    labels, floor, clusters, largest = _floor_clusters(np.ascontiguousarray(centres, dtype=np.float64),
+                                                       float(distance), CARRIED_HEIGHT)
+    carried = len(centres) - floor
+    if floor == 0:
+        return ClusterStats(float("nan"), 0, 0, carried, labels)
+    return ClusterStats(mean_cluster_size=floor / clusters, n_clusters=clusters, largest_cluster=largest,
+                        carried=carried, labels=labels)
+
+
+@numba.njit(cache=True, nogil=True)
+def _floor_clusters(centres, distance, carried_height):
+    """``measure`` compiled (it too runs cold): the labels (-1 for carried seeds), the seeds on the floor, their
+    clusters and the largest cluster's size."""
+    n = centres.shape[0]
+    on_floor = np.empty(n, np.int64)
+    floor = 0
+    for i in range(n):
+        if centres[i, 2] <= carried_height:
+            on_floor[floor] = i
+            floor += 1
+    xy = np.empty((floor, 2))
+    for k in range(floor):
+        xy[k, 0], xy[k, 1] = centres[on_floor[k], 0], centres[on_floor[k], 1]
+    floor_labels = _components(xy, distance)
+    labels = np.empty(n, np.int64)
+    labels[:] = -1
+    sizes = np.zeros(floor + 1, np.int64)
+    clusters, largest = 0, 0
+    for k in range(floor):
+        label = floor_labels[k]
+        labels[on_floor[k]] = label
+        sizes[label] += 1
+        clusters = max(clusters, label + 1)
+        largest = max(largest, sizes[label])
+    return labels, floor, clusters, largest
