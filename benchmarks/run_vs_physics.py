@@ -68,9 +68,10 @@ def run_full(experiment: Experiment, threaded: bool | str):
     return wall, result, starts[0], recorded
 
 
-def replay(model, start, recorded, pool: int = 0) -> tuple[float, np.ndarray]:
+def replay(model, start, recorded, pool: int = 0, tick_times: list | None = None) -> tuple[float, np.ndarray]:
     """Physics alone from a copy of ``start`` with the recorded commands, on MuJoCo's own thread pool of
-    ``pool`` workers if any (``mujoco.mju_threadpool``): (wall time, final qpos)."""
+    ``pool`` workers if any (``mujoco.mju_threadpool``): (wall time, final qpos). ``tick_times``, if given,
+    gets the wall time of each tick."""
     data = copy.copy(start)
     if pool:
         mujoco.mju_threadpool(data, pool)
@@ -78,11 +79,14 @@ def replay(model, start, recorded, pool: int = 0) -> tuple[float, np.ndarray]:
     flags = model.opt.disableflags
     started = time.perf_counter()
     for ctrl in recorded:  # as mjsim.Simulation steps a tick: MuJoCo's sensors on its last step only
+        tick_started = time.perf_counter()
         data.ctrl[:] = ctrl
         model.opt.disableflags = flags | int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
         mujoco.mj_step(model, data, nstep=steps - 1)
         model.opt.disableflags = flags
         mujoco.mj_step(model, data)
+        if tick_times is not None:
+            tick_times.append(time.perf_counter() - tick_started)
     return time.perf_counter() - started, data.qpos.copy()
 
 
@@ -92,10 +96,12 @@ TURN = 2.0  # simulated seconds run, then replayed, in each turn
 class Turns:
     """The physics alone of a run's own trajectory, turn by turn: ``begin(data)`` as a turn starts,
     ``ticked(data)`` after each of its ticks, ``replay(model, data)`` as it ends. ``physics`` adds up the
-    replays' wall time; ``same`` stays True while every replay ends in the run's state, bit for bit."""
+    replays' wall time; ``same`` stays True while every replay ends in the run's state, bit for bit;
+    ``tick_times``, if a list, gets the wall time of each tick replayed."""
 
-    def __init__(self):
+    def __init__(self, tick_times: list | None = None):
         self.physics, self.same = 0.0, True
+        self.tick_times = tick_times
         self._start, self._commands = None, []
 
     @property
@@ -115,18 +121,20 @@ class Turns:
         self._commands.append(data.ctrl.copy())  # applied at the tick's start, left there by it
 
     def replay(self, model, data) -> None:
-        wall, qpos = replay(model, self._start, self._commands)
+        wall, qpos = replay(model, self._start, self._commands, tick_times=self.tick_times)
         self.physics += wall
         self.same &= bool(np.array_equal(qpos, data.qpos))
         self._start = None
 
 
-def run_in_turns(experiment: Experiment, threaded: bool | str, turn: float = TURN) -> dict:
+def run_in_turns(experiment: Experiment, threaded: bool | str, turn: float = TURN,
+                 turns: Turns | None = None) -> dict:
     """The replication as ``khepera run`` runs it, paused after every ``turn`` simulated seconds to replay
-    that turn with physics alone: the wall time of its set-up (the world built, the IR response fitted) and
-    of its loop without the pauses, the replays' time, and whether every replay ended in the run's state."""
+    that turn with physics alone (in ``turns``, a new ``Turns`` by default): the wall time of its set-up (the
+    world built, the IR response fitted) and of its loop without the pauses, the replays' time, and whether
+    every replay ended in the run's state."""
     per_turn = max(1, int(round(turn / SENSING_PERIOD)))
-    turns = Turns()
+    turns = Turns() if turns is None else turns
     aside = 0.0  # the pauses' wall time
     first_tick = None
 
