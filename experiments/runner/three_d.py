@@ -132,14 +132,13 @@ class EncounterLog:
         self.distance = distance
         self.rows: list[list] = []
         n = len(self.controllers)
-        self.holder = np.full(len(self.world.seed_geom_ids), -1)  # the robot holding each seed up
+        self.holder = [-1] * len(self.world.seed_geom_ids)  # the robot holding each seed up
         self._decided = [0] * n
         self._following: list[_Found | None] = [None] * n
         self._drops: list[tuple[int, int, float]] = []  # (seed, robot, time it came down)
 
     def holds(self, robot: int) -> int | None:
-        seeds = np.flatnonzero(self.holder == robot)
-        return int(seeds[0]) if len(seeds) else None
+        return self.holder.index(robot) if robot in self.holder else None  # a list: asked several times a tick
 
     def update(self, now: float, held: np.ndarray, was_held: np.ndarray, centres: np.ndarray, frame,
                changed: bool = True) -> None:
