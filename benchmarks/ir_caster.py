@@ -8,7 +8,6 @@ after the last, so the caster runs on fresh states as it does in a run, not on o
     python benchmarks/ir_caster.py [--states 200] [--robots 3 --seeds 20 --arena 0.8]
 """
 
-import argparse
 import time
 
 import mujoco
@@ -16,14 +15,13 @@ import numpy as np
 
 from experiments.runner.three_d import replication_simulation
 from mjsim.ir import MAX_RANGE, RAY_GROUPS
-from run_vs_physics import add_setting_arguments, setting
+from run_vs_physics import parse, setting, setting_parser
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = setting_parser(__doc__.splitlines()[0])
     parser.add_argument("--states", type=int, default=200, help="world states to time the casts at")
-    add_setting_arguments(parser)
-    args = parser.parse_args()
+    args = parse(parser)
     if args.states < 1:
         parser.error("--states must be at least 1")
     sim = replication_simulation(setting(args), 0)

@@ -9,24 +9,21 @@ bit; the script checks it. Prints the cost of a step each way in every round and
     python benchmarks/mujoco_threads.py [--robots 3 --seeds 20 --arena 0.8] [--seconds 10] [--threads 2]
 """
 
-import argparse
 
 import numpy as np
 
 from mjsim.simulation import SENSING_PERIOD
-from run_vs_physics import add_setting_arguments, replay, run_full, setting
+from run_vs_physics import parse, replay, run_full, setting, setting_parser
 
 ROUNDS = 4
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    add_setting_arguments(parser)
-    parser.add_argument("--seconds", type=float, default=10.0, help="simulated seconds recorded and replayed")
+    parser = setting_parser(__doc__.splitlines()[0], 10.0)
     parser.add_argument("--threads", type=int, default=2, help="workers in the pool")
-    args = parser.parse_args()
-    if not (args.seconds > 0 and args.threads >= 1):
-        parser.error("--seconds must be positive and --threads at least 1")
+    args = parse(parser)
+    if args.threads < 1:
+        parser.error("--threads must be at least 1")
     experiment = setting(args, duration=args.seconds)
     _, result, start, recorded = run_full(experiment, threaded=False)
     model = result.world.model

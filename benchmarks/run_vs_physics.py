@@ -29,15 +29,28 @@ from mjsim.simulation import SENSING_PERIOD
 THREADS = {"one": False, "two": True, "auto": "auto"}  # mjsim.Simulation's ``threaded``
 
 
-def add_setting_arguments(parser: argparse.ArgumentParser) -> None:
-    """``--robots``, ``--seeds`` and ``--arena``, the reference setting's by default (``setting``)."""
+def setting_parser(description: str, seconds: float | None = None) -> argparse.ArgumentParser:
+    """A parser of the setting: ``--robots``, ``--seeds`` and ``--arena``, the reference setting's by default
+    (``setting``), and, if ``seconds`` is given, of ``--seconds`` (simulated seconds timed, by default those)."""
+    parser = argparse.ArgumentParser(description=description)
+    if seconds is not None:
+        parser.add_argument("--seconds", type=float, default=seconds, help="simulated seconds timed")
     parser.add_argument("--robots", type=int, default=3)
     parser.add_argument("--seeds", type=int, default=20)
     parser.add_argument("--arena", type=float, default=0.8)
+    return parser
+
+
+def parse(parser: argparse.ArgumentParser) -> argparse.Namespace:
+    """The command line parsed by ``parser`` (a ``setting_parser``); an error unless any ``--seconds`` > 0."""
+    args = parser.parse_args()
+    if not getattr(args, "seconds", 1.0) > 0:
+        parser.error("--seconds must be positive")
+    return args
 
 
 def setting(args: argparse.Namespace, **more) -> Experiment:
-    """The experiment of the parsed ``add_setting_arguments``, with ``more`` of its fields."""
+    """The experiment of the parsed ``setting_parser``, with ``more`` of its fields."""
     return Experiment(robots=args.robots, seeds=args.seeds, arena=args.arena, **more)
 
 
@@ -160,14 +173,10 @@ def run_in_turns(experiment: Experiment, threaded: bool | str, turn: float = TUR
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=240.0, help="simulated seconds timed")
-    add_setting_arguments(parser)
+    parser = setting_parser(__doc__.splitlines()[0], 240.0)
     parser.add_argument("--threads", choices=list(THREADS), default="one",
                         help="sense and decide on the physics' thread, on a second one, or where faster (default one)")
-    args = parser.parse_args()
-    if not args.seconds > 0:
-        parser.error("--seconds must be positive")
+    args = parse(parser)
     threaded = THREADS[args.threads]
     experiment = setting(args, duration=args.seconds)
     run_full(Experiment(robots=1, seeds=1, duration=1), threaded)  # compiled code loaded once

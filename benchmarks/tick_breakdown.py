@@ -11,7 +11,6 @@ their shares, and the counts. The clocks add about a microsecond a tick; the cou
     python benchmarks/tick_breakdown.py [--seconds 60] [--robots 3 --seeds 20 --arena 0.8]
 """
 
-import argparse
 import collections
 import copy
 import sys
@@ -24,7 +23,7 @@ from experiments.experiment import Experiment
 from experiments.runner import three_d
 from mjsim.clusters import held_up, seed_centres
 from mjsim.simulation import SENSING_PERIOD, Simulation
-from run_vs_physics import add_setting_arguments, run_ticking, setting
+from run_vs_physics import parse, run_ticking, setting, setting_parser
 
 PARTS = {"physics": "_step_physics", "IR read": "_hand_out_ir"}  # Simulation's methods clocked
 
@@ -117,12 +116,7 @@ def after_physics(experiment: Experiment, repeats: int = 2000) -> dict:
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=60.0, help="simulated seconds timed")
-    add_setting_arguments(parser)
-    args = parser.parse_args()
-    if not args.seconds > 0:
-        parser.error("--seconds must be positive")
+    args = parse(setting_parser(__doc__.splitlines()[0], 60.0))
     three_d.run_replication(Experiment(robots=1, seeds=1, duration=1), 0)  # compiled code loaded once
     wall, spent = timed_run(setting(args, duration=args.seconds))
     ticks = int(round(args.seconds / SENSING_PERIOD))

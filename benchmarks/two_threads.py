@@ -13,7 +13,6 @@ add about a microsecond a tick.
     python benchmarks/two_threads.py [--seconds 240] [--robots 3 --seeds 20 --arena 0.8]
 """
 
-import argparse
 import time
 
 import numpy as np
@@ -21,7 +20,7 @@ import numpy as np
 from experiments.experiment import Experiment
 from mjsim import handoff
 from mjsim.simulation import SENSING_PERIOD, Simulation
-from run_vs_physics import Turns, add_setting_arguments, run_full, run_in_turns, setting
+from run_vs_physics import Turns, parse, run_full, run_in_turns, setting, setting_parser
 
 # the clocks of a tick, in the order they are read
 CLOCKS = ("start", "handed", "sensing began", "sensing ended", "physics ended", "seen done", "end")
@@ -73,12 +72,7 @@ def clocked_run(experiment: Experiment) -> tuple[dict, np.ndarray, np.ndarray]:
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=240.0, help="simulated seconds timed")
-    add_setting_arguments(parser)
-    args = parser.parse_args()
-    if not args.seconds > 0:
-        parser.error("--seconds must be positive")
+    args = parse(setting_parser(__doc__.splitlines()[0], 240.0))
     if not handoff.available():
         raise SystemExit("no second thread on this machine (mjsim.handoff.available() is False)")
     run_full(Experiment(robots=1, seeds=1, duration=1), True)  # compiled code loaded once
