@@ -92,7 +92,7 @@ def replay(model, start, recorded, pool: int = 0, tick_times: list | None = None
     flags = model.opt.disableflags
     started = time.perf_counter()
     for ctrl in recorded:  # as mjsim.Simulation steps a tick: MuJoCo's sensors on its last step only
-        tick_started = time.perf_counter()
+        tick_started = time.perf_counter() if tick_times is not None else 0.0
         data.ctrl[:] = ctrl
         model.opt.disableflags = flags | int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
         mujoco.mj_step(model, data, nstep=steps - 1)

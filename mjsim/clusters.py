@@ -97,8 +97,8 @@ def measure(centres: np.ndarray, distance: float = DEFAULT_CLUSTER_DISTANCE) -> 
     """Cluster statistics from the seeds' centres (n, 3)."""
     if distance <= 0:
         raise ValueError(f"the cluster distance must be positive, not {distance}")
-    labels, floor, clusters, largest = _floor_clusters(np.ascontiguousarray(centres, dtype=np.float64),
-                                                       float(distance), CARRIED_HEIGHT)
+    centres = np.ascontiguousarray(centres, dtype=np.float64)
+    labels, floor, clusters, largest = _floor_clusters(centres, held_up(centres), float(distance))
     carried = len(centres) - floor
     if floor == 0:
         return ClusterStats(float("nan"), 0, 0, carried, labels)
@@ -107,14 +107,14 @@ def measure(centres: np.ndarray, distance: float = DEFAULT_CLUSTER_DISTANCE) -> 
 
 
 @numba.njit(cache=True, nogil=True)
-def _floor_clusters(centres, distance, carried_height):
+def _floor_clusters(centres, carried, distance):
     """``measure`` compiled (it too runs cold): the labels (-1 for carried seeds), the seeds on the floor, their
     clusters and the largest cluster's size."""
     n = centres.shape[0]
     on_floor = np.empty(n, np.int64)
     floor = 0
     for i in range(n):
-        if centres[i, 2] <= carried_height:
+        if not carried[i]:
             on_floor[floor] = i
             floor += 1
     xy = np.empty((floor, 2))

@@ -33,7 +33,8 @@ class SensedState:
     (``Simulation.watch``), and the time.
 
     The arrays are those of ``frame``, an ``MjData`` of the world's model that holds only these copies: a
-    ray MuJoCo casts in it (``mjsim.khepera.barrier_reading``) sees the world as it was.
+    ray MuJoCo casts in it (``mjsim.khepera.barrier_reading``) sees the world as it was. They are copied
+    from ``data`` as it is now, and again at each ``take``.
     """
 
     SENSED = ("cam_xpos", "cam_xmat", "geom_xpos", "geom_xmat", "site_xpos", "site_xmat", "sensordata")
@@ -43,19 +44,17 @@ class SensedState:
         self.frame = mujoco.MjData(data.model)
         for name in self.SENSED + self.WATCHED:
             setattr(self, name, getattr(self.frame, name))
-        self._source, self._copies = None, ()
-        self.take(data)
+        self._data = data
+        # The arrays of an MjData stay where they are, but each attribute read makes a new view of one:
+        # kept, the views make the ten copies a third cheaper (3.5 us against 5, warm).
+        self._copies = tuple((getattr(self, name), getattr(data, name)) for name in self.SENSED + self.WATCHED)
+        self.take()
 
-    def take(self, data: mujoco.MjData, watched: bool = True) -> None:
+    def take(self, watched: bool = True) -> None:
         """Copy the world's state now; the ``WATCHED`` arrays only if ``watched``."""
-        if data is not self._source:
-            # The arrays of an MjData stay where they are, but each attribute read makes a new view of
-            # one: kept, the views make the ten copies a third cheaper (3.5 us against 5, warm).
-            self._source = data
-            self._copies = tuple((getattr(self, name), getattr(data, name)) for name in self.SENSED + self.WATCHED)
         for target, source in self._copies if watched else self._copies[:len(self.SENSED)]:
             np.copyto(target, source)
-        self.time = float(data.time)
+        self.time = float(self._data.time)
 
 
 class ThreadChoice:
@@ -185,7 +184,7 @@ class Simulation:
 
     def sense(self) -> None:
         """Let every robot sense the world as it is now: freeze its sensors' values, cast the IR rays."""
-        self.sensed.take(self.data)
+        self.sensed.take()
         self._hand_out_ir()
 
     def reset(self) -> None:
@@ -205,7 +204,7 @@ class Simulation:
         choice = self.thread_choice
         started = time.perf_counter() if choice is not None else 0.0
         np.copyto(self.data.ctrl, self._commands)
-        self.sensed.take(self.data, watched=self._watcher is not None)
+        self.sensed.take(watched=self._watcher is not None)
         if self._deciding is None or (choice is not None and not choice.threaded):
             self._step_physics()
             self._sense_and_decide()
