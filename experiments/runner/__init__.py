@@ -295,6 +295,7 @@ def run(configurations: list[Configuration], backend: str = "local", jobs: int |
       UserError: for a folder that holds another configuration, or an unknown backend.
     """
     from experiments.runner import backends
+    from mjsim import warm_up
 
     if backend not in backends.BACKENDS:
         raise UserError(f"Unknown backend '{backend}'; choose one of {', '.join(backends.BACKENDS)}")
@@ -338,11 +339,14 @@ def run(configurations: list[Configuration], backend: str = "local", jobs: int |
         if remaining[id(configuration)] == 0:
             configuration.complete(backend, workers, interrupted=False)
 
+    here = backend == "local" or address is None  # the tasks run on this machine, with its numba cache
+    compiling = warm_up.start() if here and any(t.simulator == "3d" for t in tasks) else None
     try:
         backends.execute_all(backend, tasks, workers, address, bar.advance, finished)
     except KeyboardInterrupt:
         outcome.interrupted = True
     finally:
+        warm_up.finish(compiling)
         if own_bar:
             bar.close()
         for c in active:
