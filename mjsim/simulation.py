@@ -69,7 +69,9 @@ class ThreadChoice:
     warm up) and then every ``RECHECK`` ticks (the load of a shared machine changes). It keeps the way it
     goes (at the start, two threads) unless the other way was ``MARGIN`` faster in every pair of windows: on
     a shared machine a window can take a fifth longer than the next for no reason of its own, and a choice
-    on the sums of two windows each way took the slower way at a quarter of its checks.
+    on the sums of two windows each way took the slower way at a quarter of its checks. So a check ends at
+    the first pair in which the other way was not that much faster: the pairs left could not change the
+    choice, and where the way it goes is the faster, the other is timed for one window, not ``PAIRS``.
     ``threaded`` is the way the next tick goes. The choice changes only the speed, never the trajectory.
 
     ``spare_core``, if given, says whether this process may take a second core now: where other processes
@@ -80,7 +82,7 @@ class ThreadChoice:
     """
 
     WINDOW = 50  # ticks timed in a row: 1 s of simulated time
-    PAIRS = 4  # windows timed each way at a check, in turns
+    PAIRS = 4  # windows timed each way at a check, in turns, at most
     RECHECK = 6000  # ticks between checks: two simulated minutes
     MARGIN = 0.05  # the other way must be this much faster in every pair to be taken
     WARM_UP = 50  # ticks before the first check
@@ -123,11 +125,14 @@ class ThreadChoice:
             return
         self._timed[self._plan.pop(0)].append(self._window)
         self._window, self._count = 0.0, 0
-        if self._plan:
-            return
         other, kept = self._timed[not self._kept], self._timed[self._kept]
-        if all(o < (1 - self.MARGIN) * k for o, k in zip(other, kept)):
+        # a pair just timed in which the other way was not MARGIN faster: the pairs left cannot change the choice
+        lost = len(other) == len(kept) and not other[-1] < (1 - self.MARGIN) * kept[-1]
+        if self._plan and not lost:
+            return
+        if not lost:  # faster in every pair
             self._kept = not self._kept
+        self._plan = []
         self._timed = {True: [], False: []}
         self._settled = 0
 

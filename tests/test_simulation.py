@@ -123,10 +123,20 @@ def test_the_thread_choice_is_not_swayed_by_one_slow_window():
     for _ in range(ThreadChoice.WARM_UP):
         choice.ticked(1.0)
     for tick in range(2 * ThreadChoice.PAIRS * ThreadChoice.WINDOW):  # one check
-        # two threads faster, but the machine stalls through their second window
-        stalled = tick // ThreadChoice.WINDOW == 3
+        # two threads faster, but the machine stalls through their first window
+        stalled = tick // ThreadChoice.WINDOW == 1
         choice.ticked((3.0 if stalled else 0.9) if choice.threaded else 1.0)
     assert choice.threaded is True
+
+
+def test_a_check_ends_at_the_first_pair_the_other_way_was_not_faster_in():
+    choice = ThreadChoice()
+    plain = 0
+    for _ in range(ThreadChoice.WARM_UP + 2 * ThreadChoice.PAIRS * ThreadChoice.WINDOW):
+        plain += not choice.threaded
+        choice.ticked(0.9 if choice.threaded else 1.0)
+    assert choice.threaded is True
+    assert plain == ThreadChoice.WINDOW  # one window on one thread: two threads won the first pair
 
 
 def test_the_thread_choice_keeps_to_one_thread_till_a_core_is_spare():
