@@ -93,7 +93,7 @@ class ThreadChoice:
         self._held_back = spare_core is not None and not spare_core()  # one thread, untimed, till a core is spare
         self._kept = not self._held_back  # the way chosen
         self._plan: list[bool] = []  # the ways the next windows are timed
-        self._timed = {True: [], False: []}  # the windows' times, each way, in order
+        self._other = 0.0  # the time of the other way's window in the pair being timed
         self._window = 0.0
         self._count = 0
         self._settled = self.RECHECK - self.WARM_UP  # ticks since the last choice
@@ -123,17 +123,18 @@ class ThreadChoice:
         self._count += 1
         if self._count < self.WINDOW:
             return
-        self._timed[self._plan.pop(0)].append(self._window)
+        way, window = self._plan.pop(0), self._window
         self._window, self._count = 0.0, 0
-        other, kept = self._timed[not self._kept], self._timed[self._kept]
-        # a pair just timed in which the other way was not MARGIN faster: the pairs left cannot change the choice
-        lost = len(other) == len(kept) and not other[-1] < (1 - self.MARGIN) * kept[-1]
-        if self._plan and not lost:
+        if way != self._kept:  # a pair opens with the other way
+            self._other = window
             return
-        if not lost:  # faster in every pair
+        # the other way must win every pair: once it loses one, the pairs left cannot change the choice
+        won = self._other < (1 - self.MARGIN) * window
+        if won and self._plan:
+            return
+        if won:
             self._kept = not self._kept
         self._plan = []
-        self._timed = {True: [], False: []}
         self._settled = 0
 
 
