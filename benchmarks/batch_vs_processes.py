@@ -21,33 +21,33 @@ import mujoco.batch
 import numpy as np
 
 from experiments.experiment import Experiment
-from experiments.runner import three_d
+from experiments.runner import replication
 
 INTEGRATION = mujoco.mjtState.mjSTATE_INTEGRATION
 
 
 def record(index: int, seconds: float):
     """(start state, commands of every tick) of replication ``index``."""
-    sim = three_d.replication_simulation(Experiment(duration=seconds), index)
+    sim = replication.replication_simulation(Experiment(duration=seconds), index)
     model, data = sim.model, sim.data
     start = np.empty(mujoco.mj_stateSize(model, INTEGRATION))
     mujoco.mj_getState(model, data, start, INTEGRATION)
     commands = []
-    for _ in range(int(round(seconds / three_d.SENSING_PERIOD))):
+    for _ in range(int(round(seconds / replication.SENSING_PERIOD))):
         sim.tick()
         commands.append(data.ctrl.copy())
     return start, np.array(commands)
 
 
 def world_model(index: int) -> mujoco.MjModel:
-    return three_d.replication_world(Experiment(), index)[0].model
+    return replication.replication_world(Experiment(), index)[0].model
 
 
 def replay(index: int, start: np.ndarray, commands: np.ndarray) -> float:
     model = world_model(index)
     data = mujoco.MjData(model)
     mujoco.mj_setState(model, data, start, INTEGRATION)
-    steps = int(round(three_d.SENSING_PERIOD / model.opt.timestep))
+    steps = int(round(replication.SENSING_PERIOD / model.opt.timestep))
     began = time.perf_counter()
     for ctrl in commands:
         data.ctrl[:] = ctrl
@@ -79,7 +79,7 @@ def main():
     batch.set_models(models)
     batch.state[:] = np.array([recorded[i][0] for i in (0, 1)])
     ctrl = batch.bind("ctrl")
-    steps = int(round(three_d.SENSING_PERIOD / models[0].opt.timestep))
+    steps = int(round(replication.SENSING_PERIOD / models[0].opt.timestep))
     began = time.perf_counter()
     for tick in range(len(recorded[0][1])):
         ctrl[0], ctrl[1] = recorded[0][1][tick], recorded[1][1][tick]

@@ -13,7 +13,7 @@ import time
 import mujoco
 import numpy as np
 
-from experiments.runner.three_d import replication_simulation
+from experiments.runner.replication import replication_simulation
 from mjsim.ir import MAX_RANGE, RAY_GROUPS
 from run_vs_physics import parse, setting, setting_parser
 

@@ -27,11 +27,11 @@ def main():
     with tempfile.TemporaryDirectory() as scratch:
         folder = args.folder
         if folder is None:
-            from experiments.cli.run import run_experiment
+            from experiments.runs import run_3d
             from experiments.experiment import Experiment
 
             folder = Path(scratch) / "run"
-            run_experiment(Experiment(), folder, progress=False)
+            run_3d(Experiment(), folder, progress=False)
         record = RunRecord.open(folder)
         for view, size in (("photo", (1280, 960)), ("top", (960, 960))):
             camera = render.ArenaView(record.world, view, size=size)

@@ -22,7 +22,7 @@ import mujoco
 import numpy as np
 
 from experiments.experiment import Experiment
-from experiments.runner import three_d
+from experiments.runner import replication
 from mjsim.simulation import SENSING_PERIOD
 
 
@@ -57,14 +57,14 @@ def setting(args: argparse.Namespace, **more) -> Experiment:
 def run_ticking(experiment: Experiment, threaded: bool | str, tick) -> tuple[float, float, object]:
     """Replication 0 as ``khepera run`` runs it, each tick made by ``tick(sim, real_tick)`` (which must call
     ``real_tick(sim)`` once): (the time it started, its wall time, its result with the world kept)."""
-    real_tick = three_d.Simulation.tick
-    three_d.Simulation.tick = lambda sim: tick(sim, real_tick)
+    real_tick = replication.Simulation.tick
+    replication.Simulation.tick = lambda sim: tick(sim, real_tick)
     try:
         started = time.perf_counter()
-        result = three_d.run_replication(experiment, 0, keep_world=True, threaded=threaded)
+        result = replication.run_replication(experiment, 0, keep_world=True, threaded=threaded)
         return started, time.perf_counter() - started, result
     finally:
-        three_d.Simulation.tick = real_tick
+        replication.Simulation.tick = real_tick
 
 
 def run_full(experiment: Experiment, threaded: bool | str):

@@ -19,7 +19,7 @@ import time
 import numpy as np
 
 from experiments.experiment import Experiment
-from experiments.runner.three_d import replication_simulation
+from experiments.runner.replication import replication_simulation
 from mjsim.handoff import GRACE_SECONDS, HandOff
 
 TURN = 5.0  # simulated seconds each copy runs in its turn

@@ -20,7 +20,7 @@ import mujoco
 import numpy as np
 
 from experiments.experiment import Experiment
-from experiments.runner import three_d
+from experiments.runner import replication
 from mjsim.clusters import held_up, seed_centres
 from mjsim.simulation import SENSING_PERIOD, Simulation
 from run_vs_physics import parse, run_ticking, setting, setting_parser
@@ -68,7 +68,7 @@ def timed_run(experiment: Experiment) -> tuple[float, dict]:
 
 def python_calls(experiment: Experiment) -> int:
     """Python function calls (and built-in calls from Python) in the whole replication, set-up excluded."""
-    sim = three_d.replication_simulation(experiment, 0)
+    sim = replication.replication_simulation(experiment, 0)
     calls = 0
 
     def count(frame, event, arg):
@@ -76,21 +76,21 @@ def python_calls(experiment: Experiment) -> int:
         if event in ("call", "c_call"):
             calls += 1
 
-    real_simulation = three_d.replication_simulation
-    three_d.replication_simulation = lambda *args, **kwargs: sim
+    real_simulation = replication.replication_simulation
+    replication.replication_simulation = lambda *args, **kwargs: sim
     sys.setprofile(count)
     try:
-        three_d.run_replication(experiment, 0)
+        replication.run_replication(experiment, 0)
     finally:
         sys.setprofile(None)
-        three_d.replication_simulation = real_simulation
+        replication.replication_simulation = real_simulation
     return calls
 
 
 def after_physics(experiment: Experiment, repeats: int = 2000) -> dict:
     """Median microseconds of the IR read and of the runner's per-tick reading of the seeds, back to back
     and each right after a tick's physics steps: {part: (back to back, after the physics)}."""
-    sim = three_d.replication_simulation(experiment, 0)
+    sim = replication.replication_simulation(experiment, 0)
     sim.run(5.0)
     other = copy.copy(sim.data)  # stepped between the reads, so that what is read stays the same
     carried = held_up(seed_centres(sim.world))
@@ -117,7 +117,7 @@ def after_physics(experiment: Experiment, repeats: int = 2000) -> dict:
 
 def main():
     args = parse(setting_parser(__doc__.splitlines()[0], 60.0))
-    three_d.run_replication(Experiment(robots=1, seeds=1, duration=1), 0)  # compiled code loaded once
+    replication.run_replication(Experiment(robots=1, seeds=1, duration=1), 0)  # compiled code loaded once
     wall, spent = timed_run(setting(args, duration=args.seconds))
     ticks = int(round(args.seconds / SENSING_PERIOD))
     sense = spent["IR read"] + spent["controllers"] + spent["measuring"]

@@ -15,6 +15,7 @@ step; layer 0 may replace the running behaviour at any step.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections import deque
 from dataclasses import dataclass
@@ -22,15 +23,23 @@ from typing import Iterator
 
 import numpy as np
 
-from controllers.api import ARM_DOWN, ARM_UP, Khepera
+from controllers.api import ARM_DOWN, ARM_UP, OBSTACLE, PULSES_PER_MM, SEARCHING, SEED, Khepera
 
 FRONT = slice(0, 6)  # sensors 0 to 5
 CENTRAL = (2, 3)
 BACK = slice(6, 8)  # sensors 6 and 7
-PULSES_PER_MM = 12.0
-#: The names ``ClusteringController.behaviour_name`` takes: the behaviours of the subsumption layers.
-BEHAVIOURS = ("searching", "discriminating", "obstacle avoidance", "moving back", "picking up the seed",
-              "dropping the seed", "avoiding deadlock")
+# The behaviours of the subsumption layers: the names ``ClusteringController.behaviour`` takes.
+DISCRIMINATING = "discriminating"
+AVOIDING_OBSTACLE = "obstacle avoidance"
+MOVING_BACK = "moving back"
+PICKING_UP = "picking up the seed"
+DROPPING = "dropping the seed"
+AVOIDING_DEADLOCK = "avoiding deadlock"
+BEHAVIOURS = (SEARCHING, DISCRIMINATING, AVOIDING_OBSTACLE, MOVING_BACK, PICKING_UP, DROPPING, AVOIDING_DEADLOCK)
+#: What a discrimination concludes (``ClusteringController.decisions``): the object examined was lost
+#: on the way ("nothing"), or layer 0 took over before it concluded ("timeout").
+NOTHING, TIMEOUT = "nothing", "timeout"
+DECISIONS = (SEED, OBSTACLE, NOTHING, TIMEOUT)
 
 
 @dataclass(frozen=True)
@@ -99,22 +108,60 @@ class ClusteringParameters:
     def steps(self, seconds: float) -> int:
         return max(1, int(round(seconds / self.control_period)))
 
+    @classmethod
+    def from_arguments(cls, **given) -> "ClusteringParameters":
+        """The defaults with ``given`` fields replaced (lists standing for tuples, ints for floats).
+
+        Raises:
+          ValueError: for a name that is no field, or a value of the wrong kind, in one sentence.
+        """
+        fields = {f.name for f in dataclasses.fields(cls)}
+        defaults = cls()
+        for name, value in given.items():
+            if name not in fields:
+                raise ValueError(f"Unknown controller parameter '{name}'")
+            default = getattr(defaults, name)
+            if not _like(value, default):
+                raise ValueError(f"Controller parameter '{name}' must be like {default!r}, not {value!r}")
+        return dataclasses.replace(defaults, **{k: tuple(v) if isinstance(v, list) else v for k, v in given.items()})
+
 
 class ClusteringController:
-    """One robot's program. ``rng`` stands for the robot's own random source (turn jitter, escapes)."""
+    """One robot's program.
 
-    def __init__(self, rng: np.random.Generator, params: ClusteringParameters = ClusteringParameters()):
-        self.p = params
+    Args:
+      rng: the robot's own random source (turn jitter, escapes).
+      params: every setting; or leave it out and give any of its fields as keyword arguments, as an
+        experiment file's ``[controller]`` table does.
+    """
+
+    behaviours = BEHAVIOURS
+
+    def __init__(self, rng: np.random.Generator, params: ClusteringParameters | None = None, **parameters):
+        if params is not None and parameters:
+            raise ValueError("Give the clustering controller's parameters or its params, not both")
+        self.p = params if params is not None else ClusteringParameters.from_arguments(**parameters)
         self.rng = rng
+        self.control_period = self.p.control_period
+        self.decisions: list[str] = []  # what each discrimination concluded (``DECISIONS``)
+        self.reset()
+
+    @property
+    def parameters(self) -> dict:
+        return dataclasses.asdict(self.p)
+
+    def reset(self) -> None:
+        """Back to the start of a run: searching, carrying nothing, no decisions (the generator goes on)."""
+        params = self.p
         self.carrying = False
-        self.behaviour_name = "searching"
+        self.behaviour = SEARCHING
         self._behaviour: Iterator | None = None
         self._last_encoders: tuple[int, int] | None = None
         self._commanded = [0, 0]
         # encoder pulses moved, and pulses the wheel commands asked for, over the last ``stuck_time``
         self._moved: deque[int] = deque(maxlen=params.steps(params.stuck_time))
         self._expected: deque[float] = deque(maxlen=params.steps(params.stuck_time))
-        self.decisions: list[str] = []  # what each discrimination concluded, for studies
+        self.decisions.clear()
         self._steps = 0
         self._discrimination_started: int | None = None
 
@@ -122,18 +169,18 @@ class ClusteringController:
     def step(self, robot: Khepera, time: float) -> None:
         self._steps += 1
         if self._deadlocked(robot) or self._discrimination_timed_out():
-            self._start("avoiding deadlock", self._avoid_deadlock(robot))
+            self._start(AVOIDING_DEADLOCK, self._avoid_deadlock(robot))
         if self._behaviour is None:
-            self._start("searching", self._search(robot))
+            self._start(SEARCHING, self._search(robot))
         try:
             next(self._behaviour)
         except StopIteration:
             self._behaviour = None
-            self.behaviour_name = "searching"
+            self.behaviour = SEARCHING
 
     def _start(self, name: str, behaviour: Iterator) -> None:
         self._discrimination_started = None
-        self.behaviour_name = name
+        self.behaviour = name
         self._behaviour = behaviour
         self._moved.clear()
         self._expected.clear()
@@ -144,13 +191,13 @@ class ClusteringController:
 
     # Layer 0 -------------------------------------------------------------------------------------------
     def _discrimination_timed_out(self) -> bool:
-        if self.behaviour_name != "discriminating":
+        if self.behaviour != DISCRIMINATING:
             self._discrimination_started = None
             return False
         if self._discrimination_started is None:
             self._discrimination_started = self._steps
         if self._steps - self._discrimination_started > self.p.steps(self.p.discrimination_timeout):
-            self.decisions.append("timeout")
+            self.decisions.append(TIMEOUT)
             return True
         return False
 
@@ -163,7 +210,7 @@ class ClusteringController:
         counts: a stalled wheel that jitters to and fro has not moved.
         """
         encoders = robot.encoders()
-        if self._last_encoders is not None and self.behaviour_name != "avoiding deadlock":
+        if self._last_encoders is not None and self.behaviour != AVOIDING_DEADLOCK:
             (left, right), (last_left, last_right) = encoders, self._last_encoders
             command_left, command_right = self._commanded
             moved = (left - last_left) * _sign(command_left) + (right - last_right) * _sign(command_right)
@@ -198,7 +245,7 @@ class ClusteringController:
             yield from self._wait(p.arm_time)
         while True:
             if self._notices(robot):
-                self.behaviour_name = "discriminating"
+                self.behaviour = DISCRIMINATING
                 yield from self._discriminate(robot)
                 return
             self._drive(robot, p.search_speed, p.search_speed)
@@ -240,21 +287,21 @@ class ClusteringController:
                 yield
         self._drive(robot, 0, 0)
         if centred == 0:  # never faced it: a wall or a robot alongside is still there, avoid it
-            decision = "obstacle" if self._notices(robot) else "nothing"
+            decision = OBSTACLE if self._notices(robot) else NOTHING
         elif wide >= p.wide_share * centred:
-            decision = "obstacle"
+            decision = OBSTACLE
         else:
-            decision = "seed"
+            decision = SEED
         self.decisions.append(decision)
-        if decision == "obstacle":
-            self.behaviour_name = "obstacle avoidance"
+        if decision == OBSTACLE:
+            self.behaviour = AVOIDING_OBSTACLE
             yield from self._avoid_obstacle(robot)
-        elif decision == "seed":
+        elif decision == SEED:
             if self.carrying:
-                self.behaviour_name = "dropping the seed"
+                self.behaviour = DROPPING
                 yield from self._drop_seed(robot)
             else:
-                self.behaviour_name = "picking up the seed"
+                self.behaviour = PICKING_UP
                 yield from self._pick_up_seed(robot)
 
     def _avoid_obstacle(self, robot: Khepera):
@@ -306,11 +353,11 @@ class ClusteringController:
     def _pick_up_seed(self, robot: Khepera):
         p = self.p
         yield from self._close_in(robot)
-        self.behaviour_name = "moving back"
+        self.behaviour = MOVING_BACK
         if not (yield from self._move_back(robot, p.pickup_back_mm)):
             yield from self._turn_about(robot)  # blocked behind: give this seed up
             return
-        self.behaviour_name = "picking up the seed"
+        self.behaviour = PICKING_UP
         robot.set_fingers(False)
         robot.set_arm_position(ARM_DOWN)
         yield from self._wait(p.arm_time)
@@ -345,11 +392,11 @@ class ClusteringController:
         """
         p = self.p
         yield from self._close_in(robot)
-        self.behaviour_name = "moving back"
+        self.behaviour = MOVING_BACK
         if not (yield from self._move_back(robot, p.drop_back_mm)):
             yield from self._turn_about(robot)  # blocked behind: drop elsewhere
             return
-        self.behaviour_name = "dropping the seed"
+        self.behaviour = DROPPING
         robot.set_arm_position(ARM_DOWN)  # set it down and take it again (see above)
         yield from self._wait(p.arm_time)
         robot.set_fingers(False)
@@ -413,3 +460,15 @@ class ClusteringController:
 
 def _sign(x: float) -> int:
     return (x > 0) - (x < 0)
+
+
+def _like(value, default) -> bool:
+    """A TOML value that can stand for ``default``: ints for floats, lists of numbers for tuples."""
+    if isinstance(value, bool) or isinstance(default, bool):
+        return isinstance(value, bool) and isinstance(default, bool)
+    if isinstance(default, float):
+        return isinstance(value, (int, float))
+    if isinstance(default, tuple):
+        return (isinstance(value, (list, tuple)) and len(value) == len(default)
+                and all(_like(v, d) for v, d in zip(value, default)))
+    return isinstance(value, type(default))

@@ -17,31 +17,75 @@ from pathlib import Path
 
 import numpy as np
 
+from controllers import clustering
 from experiments.errors import UserError
 from experiments.experiment import Experiment
-from experiments.records import RunFolder, last_at
+from experiments.records import RunFolder, last_at, read_poses
 
-#: What a ring's colour says (RGB), and which recorded behaviours it stands for. Carrying wins over
-#: searching, avoiding and moving back: a robot carrying a seed is shown carrying.
-ACTIVITIES = (
-    ("searching", (80, 160, 255), ("searching",)),
-    ("discriminating", (255, 215, 0), ("discriminating",)),
-    ("avoiding", (170, 90, 255), ("obstacle avoidance", "avoiding deadlock")),
-    ("moving back", (0, 200, 200), ("moving back",)),
-    ("picking up", (40, 200, 60), ("picking up the seed",)),
-    ("carrying", (255, 140, 0), ()),
-    ("dropping", (230, 40, 40), ("dropping the seed",)),
+CARRYING_COLOUR = (255, 140, 0)
+#: The paper's controller's behaviours, as rings show them: what a colour (RGB) says, and which behaviours
+#: it stands for. Carrying wins over searching, avoiding, moving back and discriminating: a robot carrying a
+#: seed is shown carrying.
+PAPER_ACTIVITIES = (
+    ("searching", (80, 160, 255), (clustering.SEARCHING,)),
+    ("discriminating", (255, 215, 0), (clustering.DISCRIMINATING,)),
+    ("avoiding", (170, 90, 255), (clustering.AVOIDING_OBSTACLE, clustering.AVOIDING_DEADLOCK)),
+    ("moving back", (0, 200, 200), (clustering.MOVING_BACK,)),
+    ("picking up", (40, 200, 60), (clustering.PICKING_UP,)),
+    ("carrying", CARRYING_COLOUR, ()),
+    ("dropping", (230, 40, 40), (clustering.DROPPING,)),
 )
-CARRYING = next(i for i, (name, _, _) in enumerate(ACTIVITIES) if name == "carrying")
 SHOWN_CARRYING_IN = ("searching", "avoiding", "moving back", "discriminating")
+#: The colours of another controller's behaviours, in the order it names them (matplotlib's tab10, in RGB).
+PALETTE = ((31, 119, 180), (44, 160, 44), (214, 39, 40), (148, 103, 189), (140, 86, 75), (227, 119, 194),
+           (127, 127, 127), (188, 189, 34), (23, 190, 207))
+NOT_CARRYING_COLOUR = (200, 200, 200)
+
+
+@dataclass(frozen=True)
+class Activities:
+    """What the rings and the legend show: (label, colour, behaviours) each, and whether carrying a seed
+    wins over a behaviour shown as ``label``.
+
+    The paper's controller's behaviours are grouped as ``PAPER_ACTIVITIES``; another controller's each get
+    a colour of their own, and carrying wins over none. Where the controller reports no behaviour, the
+    rings say only whether a robot carries a seed.
+    """
+
+    entries: tuple[tuple[str, tuple[int, int, int], tuple[str, ...]], ...]
+    carried_over: tuple[str, ...]
+
+    @classmethod
+    def of(cls, names: tuple[str, ...]) -> "Activities":
+        paper = {b for _, _, behaviours in PAPER_ACTIVITIES for b in behaviours}
+        if names and set(names) <= paper:
+            return cls(PAPER_ACTIVITIES, SHOWN_CARRYING_IN)
+        entries = tuple((name, PALETTE[i % len(PALETTE)], (name,)) for i, name in enumerate(names))
+        carrying = ("carrying", CARRYING_COLOUR, ())
+        return cls(entries + (carrying,) if names else (("not carrying", NOT_CARRYING_COLOUR, ()), carrying), ())
+
+    @property
+    def carrying(self) -> int:
+        return next(i for i, (name, _, _) in enumerate(self.entries) if name == "carrying")
+
+    def index(self, behaviour: str | None, carrying: bool) -> int:
+        """The entry a robot doing ``behaviour`` (None: not reported), carrying or not, is shown as."""
+        for i, (name, _, behaviours) in enumerate(self.entries):
+            if behaviour in behaviours:
+                return self.carrying if carrying and name in self.carried_over else i
+        return self.carrying if carrying else 0
+
+
+ACTIVITIES = Activities(PAPER_ACTIVITIES, SHOWN_CARRYING_IN)
 
 
 def activity(behaviour_name: str | None, carrying: bool) -> int:
-    """The index in ``ACTIVITIES`` of what a robot is shown doing."""
-    for i, (name, _, behaviours) in enumerate(ACTIVITIES):
-        if behaviour_name in behaviours:
-            return CARRYING if carrying and name in SHOWN_CARRYING_IN else i
-    return CARRYING if carrying else 0
+    """The index in ``PAPER_ACTIVITIES`` of what a robot of the paper's controller is shown doing."""
+    return ACTIVITIES.index(behaviour_name, carrying)
+
+
+class RenderingFailed(UserError):
+    """Offscreen rendering does not work here; the message says why, in one sentence."""
 
 
 @dataclass
@@ -61,9 +105,10 @@ class RunRecord:
         """The replication (default: the first finished) of the 3D run folder ``path``.
 
         Raises:
-          UserError: for a folder that is not a 3D run folder, or a replication it does not hold.
+          UserError: for a folder that is not a 3D run folder, a replication it does not hold, or a damaged
+            record.
         """
-        from experiments.runner.three_d import load_pose_record, replication_world
+        from experiments.runner.replication import replication_world
 
         folder = RunFolder(path)
         meta = folder.metadata()
@@ -77,11 +122,9 @@ class RunRecord:
             replication = done[0]
         if replication not in done:
             raise UserError(f"{path} holds no replication {replication}; it has {', '.join(map(str, done))}")
-        experiment = Experiment(**meta["experiment"])
+        experiment = Experiment.from_dict(meta["experiment"], f"{path}/run.json")
         world, _, _ = replication_world(experiment, replication)
-        poses = load_pose_record(folder, replication)
-        if poses.qpos.shape[1] != world.model.nq:
-            raise UserError(f"the poses in {path} do not fit the model as it is now; run the experiment again")
+        poses = read_poses(folder.replication_dir(replication) / "poses.npz", experiment.robots, world.model.nq)
         series = folder.table("timeseries.csv", replication)
         return cls(folder, experiment, replication, world, poses, series["time_s"], series["mean_cluster_size"])
 
@@ -97,28 +140,31 @@ class RunRecord:
     def mean_size(self, t: float) -> float:
         return float(self.mean_cluster_size[last_at(self.series_times, t)])
 
+    @property
+    def legend(self) -> Activities:
+        return Activities.of(self.poses.names)
+
     def activities(self, t: float) -> list[int]:
+        """What each robot is shown doing at ``t``: an index in ``legend.entries``."""
         i = self.poses.at(t)
-        names = self.poses.names
-        out = []
-        for r in range(self.world.n_robots):
-            code = int(self.poses.behaviour[i, r]) if self.poses.behaviour.shape[1] > r else -1
-            carrying = bool(self.poses.carrying[i, r]) if self.poses.carrying.shape[1] > r else False
-            out.append(activity(names[code] if code >= 0 else None, carrying))
-        return out
+        names, legend = self.poses.names, self.legend
+        return [legend.index(names[code] if code >= 0 else None, bool(carrying))
+                for code, carrying in zip(self.poses.behaviour[i], self.poses.carrying[i])]
 
 
 def moments(record: RunRecord, times: list[float], views: list[str], out: Path, prefix: str = "",
             annotate: bool = False) -> list[str]:
-    """PNG files of ``record`` at ``times`` through ``views``; returns their names."""
+    """PNG files of ``record`` at ``times`` through ``views``; returns their names.
+
+    Raises:
+      RenderingFailed: where offscreen rendering does not work.
+    """
     from mjsim import render
 
     out.mkdir(parents=True, exist_ok=True)
     written = []
     for view in views:
-        camera = _open_view(record.world, view)
-        if camera is None:
-            return written
+        camera = open_view(record.world, view)
         try:
             for t in times:
                 image = camera.render(record.qpos(t))
@@ -136,27 +182,38 @@ def _seconds(t: float) -> str:
     return f"{t:g}s".replace(".", "_")
 
 
-def _open_view(world, view: str):
+def open_view(world, view: str, size: tuple[int, int] | None = None):
+    """An ``mjsim.render.ArenaView`` of ``world``.
+
+    Raises:
+      RenderingFailed: where offscreen rendering does not work (no OpenGL, say), in one sentence.
+    """
     from mjsim import render
 
+    problem = render.unavailable()
+    if problem:
+        raise RenderingFailed(problem)
     try:
-        return render.ArenaView(world, view)
-    except Exception as error:  # no OpenGL here: the records stay complete
-        print(f"khepera: no pictures: offscreen rendering failed ({error}).", file=sys.stderr)
-        return None
+        return render.ArenaView(world, view, size=size)
+    except Exception as error:
+        raise RenderingFailed(f"Offscreen rendering failed ({type(error).__name__}: {str(error).strip()})")
 
 
-def start_and_end(folder: RunFolder, video: bool = False) -> list[str]:
+def start_and_end(folder: RunFolder, video: bool = False) -> tuple[list[str], str | None]:
     """``start.png``, ``end.png``, ``start_photo.png``, ``end_photo.png`` and (``video``) ``video.mp4`` of
-    the folder's first finished replication."""
+    the folder's first finished replication: the names written, and why the others were not (None: all
+    were), so that the records stay whole where there is no OpenGL."""
     record = RunRecord.open(folder.path)
     written = []
-    for prefix, t in (("start", 0.0), ("end", record.duration)):
-        written += moments(record, [t], ["top", "photo"], folder.path, prefix=prefix)
-    if video and written:
-        render_video(record, folder.path / "video.mp4")
-        written.append("video.mp4")
-    return written
+    try:
+        for prefix, t in (("start", 0.0), ("end", record.duration)):
+            written += moments(record, [t], ["top", "photo"], folder.path, prefix=prefix)
+        if video:
+            render_video(record, folder.path / "video.mp4")
+            written.append("video.mp4")
+    except RenderingFailed as error:
+        return written, f"no pictures: {str(error).rstrip('.')}"
+    return written, None
 
 
 def render_video(record: RunRecord, path: Path, view: str = "top", speed: float = 10.0, fps: int = 30,
@@ -168,7 +225,7 @@ def render_video(record: RunRecord, path: Path, view: str = "top", speed: float 
 
     if view == "photo" and size == (640, 640):
         size = (864, 640)  # whole macroblocks of 16 pixels
-    camera = render.ArenaView(record.world, view, size=size)
+    camera = open_view(record.world, view, size=size)
     times = np.arange(0.0, record.duration + 1e-9, speed / fps)
     bar = tqdm(total=len(times), unit="frame", desc=f"video {path.name}",
                disable=not (sys.stderr.isatty() if progress is None else progress))
@@ -202,9 +259,10 @@ def annotated(image: np.ndarray, camera, record: RunRecord, t: float) -> np.ndar
     centres[:, 2] = 0.05
     pixels = projection.project(centres)
     edge = projection.project(centres + [world.robot_radius + 0.012, 0, 0])
+    entries = record.legend.entries
     for (u, v), (eu, ev), what in zip(pixels, edge, record.activities(t)):
         radius = max(4, int(round(np.hypot(eu - u, ev - v))))
-        cv2.circle(image, (int(round(u)), int(round(v))), radius, ACTIVITIES[what][1], max(2, int(3 * scale)),
+        cv2.circle(image, (int(round(u)), int(round(v))), radius, entries[what][1], max(2, int(3 * scale)),
                    cv2.LINE_AA)
     return np.concatenate([image, _panel(record, t, height)], axis=1)
 
@@ -227,14 +285,16 @@ def _panel(record: RunRecord, t: float, height: int) -> np.ndarray:
     size = record.mean_size(t)
     _label(panel, "mean cluster size", (margin, int(84 * scale)), 0.6 * scale, max(1, thick - 1))
     _label(panel, f"{size:.2f}" if np.isfinite(size) else "-", (margin, int(126 * scale)), 1.2 * scale, thick)
-    for i, (name, colour, _) in enumerate(ACTIVITIES):  # the legend
+    entries = record.legend.entries
+    for i, (name, colour, _) in enumerate(entries):  # the legend
         y = int((176 + 28 * i) * scale)
         cv2.circle(panel, (margin + int(8 * scale), y - int(6 * scale)), int(8 * scale), colour, -1, cv2.LINE_AA)
         _label(panel, name, (margin + int(26 * scale), y), 0.6 * scale, max(1, thick - 1))
     # the curve, in a light box below the legend
     x0, x1 = margin, width - margin
-    y0, y1 = int((176 + 28 * len(ACTIVITIES) + 24) * scale), height - int(36 * scale)
-    top = max(2.0, math.ceil(float(np.nanmax(record.mean_cluster_size)) * 1.1 * 2) / 2)  # in half seeds
+    y0, y1 = int((176 + 28 * len(entries) + 24) * scale), height - int(36 * scale)
+    finite = record.mean_cluster_size[np.isfinite(record.mean_cluster_size)]
+    top = max(2.0, math.ceil(float(finite.max(initial=1.0)) * 1.1 * 2) / 2)  # in half seeds
     _label(panel, f"mean cluster size, 0 to {top:g}", (x0, y0 - int(8 * scale)), 0.45 * scale, 1)
     panel[y0:y1, x0:x1] = 235
     keep = record.series_times <= t

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -26,37 +27,55 @@ def time_axis(times: np.ndarray) -> tuple[np.ndarray, str]:
     return times, "time (s)"
 
 
-def mean_cluster_size(path: Path, times: np.ndarray, values: np.ndarray, title: str, label: str) -> None:
-    """Each replication's mean cluster size (rows of ``values``), their mean and +- 1 sd."""
+def mean_cluster_size(path: Path, times: np.ndarray, values: np.ndarray, title: str, label: str,
+                      more: dict[str, np.ndarray] | None = None) -> None:
+    """Each replication's mean cluster size (rows of ``values``), their mean and +- 1 sd; below it, a panel
+    like it for each of ``more`` (a measure's own columns, by name)."""
     plt = pyplot()
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    more = more or {}
+    fig, axes = plt.subplots(1 + len(more), 1, figsize=(7, 4.5 + 2.6 * len(more)), sharex=True, squeeze=False)
     x, xlabel = time_axis(times)
-    for row in values:
-        ax.plot(x, row, color="C0", alpha=0.25, lw=0.8)
-    with np.errstate(invalid="ignore"):
-        mean = np.nanmean(values, axis=0)
-    ax.plot(x, mean, color="C0", lw=2, label=f"mean of {len(values)} replication(s), {label}")
-    if len(values) > 1:
-        sd = np.nanstd(values, axis=0, ddof=1)
-        ax.fill_between(x, mean - sd, mean + sd, color="C0", alpha=0.2, label="± 1 sd")
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel("mean cluster size (seeds)")
-    ax.set_title(title)
-    ax.set_ylim(bottom=0)
-    ax.grid(alpha=0.3)
-    ax.legend(loc="upper left")
+    panels = [("mean cluster size (seeds)", values, True)] + [(name, v, False) for name, v in more.items()]
+    for ax, (ylabel, rows, first) in zip(axes[:, 0], panels):
+        for row in rows:
+            ax.plot(x, row, color="C0", alpha=0.25, lw=0.8)
+        with np.errstate(invalid="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # a moment no replication has a value for
+            mean = np.nanmean(rows, axis=0)
+            sd = np.nanstd(rows, axis=0, ddof=1) if len(rows) > 1 else None
+        ax.plot(x, mean, color="C0", lw=2, label=f"mean of {len(rows)} replication(s), {label}")
+        if sd is not None:
+            ax.fill_between(x, mean - sd, mean + sd, color="C0", alpha=0.2, label="± 1 sd")
+        ax.set_ylabel(ylabel)
+        ax.grid(alpha=0.3)
+        if first:
+            ax.set_title(title)
+            ax.set_ylim(bottom=0)
+            ax.legend(loc="upper left")
+    axes[-1, 0].set_xlabel(xlabel)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    save(fig, path, dpi=120)
     plt.close(fig)
 
 
-def run_figure(folder) -> None:
-    """``mean_cluster_size.png`` of a run folder, 3D or PFSM."""
-    from experiments.records import timeseries_arrays
+def save(fig, path: Path, **options) -> None:
+    """``fig.savefig`` to a PNG, whole or not at all (under ``name.partial.png`` until it is whole)."""
+    from experiments.records import atomic
+
+    with atomic(Path(path)) as tmp:
+        fig.savefig(tmp, format="png", **options)
+
+
+def run_figure(folder, experiment=None) -> None:
+    """``mean_cluster_size.png`` of a run folder, 3D or PFSM: the mean cluster size, and the experiment's own
+    measures where it has any."""
+    from experiments.records import TIMESERIES_COLUMNS, timeseries_arrays
 
     meta = folder.metadata()
-    e = meta["experiment"]
+    e = meta["experiment"] if experiment is None else experiment.to_dict()
     times, columns = timeseries_arrays(folder)
     simulator = "3D simulation" if meta["simulator"] == "3d" else "PFSM"
     title = f"{e['robots']} robots, {e['seeds']} seeds, {e['arena'] * 100:.0f} x {e['arena'] * 100:.0f} cm arena"
-    mean_cluster_size(folder.path / "mean_cluster_size.png", times, columns["mean_cluster_size"], title, simulator)
+    more = {name: values for name, values in columns.items() if name not in TIMESERIES_COLUMNS}
+    mean_cluster_size(folder.path / "mean_cluster_size.png", times, columns["mean_cluster_size"], title, simulator,
+                      more)

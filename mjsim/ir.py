@@ -11,7 +11,8 @@ The reading is ``clip(scale * (gain * E - threshold) + noise, 0, 1023)``: the th
 sharp fall to zero the real sensors show at 31 to 37 mm, the clip their saturation below about 17 mm.
 ``scale``, ``threshold`` and ``offset`` are fitted to the median of the measured best readings in
 ``mjsim/data/khepera_wall_response.csv`` for the lobe the model actually has; the spread of the
-per-sensor gains is fitted from the same table.
+per-sensor gains is fitted from the same table. An ``IRModel`` holds all of it; one fitted to a user's own
+robot (``khepera calibrate ir --fit``) is a JSON file an experiment names (``ir = "..."``).
 
 Rays skip the robot's own parts (its body and band, wheels, arm, fingers) and visual meshes, and try only
 geoms whose bounding sphere comes within ``MAX_RANGE`` of the sensor. They are cast by ``mjsim.raycast``,
@@ -21,6 +22,7 @@ all sensors of all robots in one call.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -29,6 +31,7 @@ import mujoco
 import numpy as np
 
 from mjsim import assets, raycast
+from mjsim.world import SURFACES
 
 N_SENSORS = 8
 MAX_COUNT = 1023
@@ -137,27 +140,87 @@ class WallResponse:
                    gain_log_sd=float(np.std(log_gains)), rms_error=float(error))
 
 
+@dataclass(frozen=True)
+class IRModel:
+    """Everything the IR sensors' readings are made of: the lobe, noise and reflectances (``parameters``)
+    and the response (``response``; None: fitted to the real Khepera's measured wall table for the lobe)."""
+
+    parameters: IRParameters = field(default_factory=IRParameters)
+    response: WallResponse | None = None
+
+    FORMAT = "khepera-ir-model"
+
+    def to_dict(self, **more) -> dict:
+        """The model as a JSON file holds it; ``more`` (the fit's residuals, say) goes beside."""
+        return {"format": self.FORMAT, "parameters": dataclasses.asdict(self.parameters),
+                "response": None if self.response is None else dataclasses.asdict(self.response), **more}
+
+    @classmethod
+    def from_dict(cls, content) -> "IRModel":
+        """The model ``to_dict`` wrote.
+
+        Raises:
+          ValueError: for content that is not such a model, in one sentence.
+        """
+        if not isinstance(content, dict) or content.get("format") != cls.FORMAT:
+            raise ValueError(f"not an IR model: it has no \"format\": \"{cls.FORMAT}\"")
+        parameters = _fields_of(IRParameters, content.get("parameters", {}), "parameters")
+        reflectance = parameters.get("reflectance", IRParameters().reflectance)
+        if not isinstance(reflectance, dict) or set(reflectance) != set(SURFACES) or not all(
+                _number(v) and v >= 0 for v in reflectance.values()):
+            raise ValueError(f"its reflectance must give each of {', '.join(SURFACES)} a number of at least 0")
+        parameters["reflectance"] = {k: float(v) for k, v in reflectance.items()}
+        for name in ("lobe_sigma_deg", "noise_sd"):
+            if name in parameters and not (_number(parameters[name]) and parameters[name] >= 0):
+                raise ValueError(f"its {name} must be a number of at least 0, not {parameters[name]!r}")
+        if parameters.get("lobe_sigma_deg", 1) <= 0:
+            raise ValueError("its lobe_sigma_deg must be positive")
+        response = content.get("response")
+        if response is not None:
+            response = _fields_of(WallResponse, response, "response", optional=("rms_error",))
+            for name in ("scale", "threshold", "offset_mm", "gain_log_sd"):
+                if name not in response or not _number(response[name]):
+                    raise ValueError(f"its response needs a number {name}")
+            if response["scale"] <= 0 or response["gain_log_sd"] < 0:
+                raise ValueError("its response needs a positive scale and a gain_log_sd of at least 0")
+            response = WallResponse(**{"rms_error": float("nan"), **{k: float(v) for k, v in response.items()}})
+        return cls(IRParameters(**parameters), response)
+
+
+def _number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _fields_of(cls, content, name: str, optional: tuple[str, ...] = ()) -> dict:
+    if not isinstance(content, dict):
+        raise ValueError(f"its {name} must be a table")
+    known = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(content) - known)
+    if unknown:
+        raise ValueError(f"its {name} have an unknown field '{unknown[0]}'")
+    return dict(content)
+
+
 class IRSensors:
     """The 8 IR sensors of every robot in a world, read all at once at the robot's sensing rate.
 
     Args:
       world: the built world.
       rng: the run's generator, for the per-sensor gains (drawn here) and the noise (at each read).
-      params: lobe width, noise and reflectances.
+      ir: lobe width, noise, reflectances and response.
       nominal: gain 1 for every sensor and no noise, for calibration against the measured curve.
     """
 
-    def __init__(self, world, rng: np.random.Generator, params: IRParameters = IRParameters(),
-                 nominal: bool = False):
+    def __init__(self, world, rng: np.random.Generator, ir: IRModel = IRModel(), nominal: bool = False):
         self.world = world
         self.rng = rng
-        self.params = params
+        self.params = params = ir.parameters
         self.nominal = nominal
         model = world.model
         self._cams = np.array([[model.camera(f"{p}ir_{k}").id for k in range(N_SENSORS)]
                                for p in world.robot_prefixes], dtype=int)
         self.lobes = [Lobe.from_camera(model, int(c), params.lobe_sigma_deg) for c in self._cams[0]]
-        self.response = WallResponse.fit(self.lobes[2])
+        self.response = ir.response or WallResponse.fit(self.lobes[2])
         n = world.n_robots
         self.gains = (np.ones((n, N_SENSORS)) if nominal
                       else np.exp(rng.normal(0.0, self.response.gain_log_sd, size=(n, N_SENSORS))))

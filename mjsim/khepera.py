@@ -15,9 +15,10 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from controllers import api
 from mjsim import units
 
-MAX_SPEED = units.MAX_SPEED_UNITS
+MAX_SPEED = units.MAX_SPEED
 BARRIER_MARGIN = 0.0005  # m: the beam counts as cut when it stops this much short of the far pad
 
 
@@ -34,8 +35,9 @@ def barrier_reading(model: mujoco.MjModel, data: mujoco.MjData, site: int) -> fl
     return mujoco.mj_ray(model, data, data.site_xpos[site], axis, None, 1, int(model.site_bodyid[site]), None)
 
 
-class Khepera:
-    """One robot of a world; ``proximity`` returns what was last written by ``set_proximity``.
+class Khepera(api.Khepera):
+    """One robot of a world, in Khepera units (``controllers.api.Khepera``, whose docstrings its methods
+    carry); ``proximity`` returns what was last written by ``set_proximity``.
 
     Args:
       world: the built world.
@@ -77,8 +79,7 @@ class Khepera:
         finger_range = model.actuator_ctrlrange[self._fingers[0]]
         self._finger_open, self._finger_closed = float(finger_range[1]), float(finger_range[0])
         self._finger_middle = float(np.mean(finger_range))
-        self._proximity = (0,) * 8
-        self._speed = (0, 0)
+        self._proximity = (0,) * api.N_PROXIMITY
         self.set_arm_position(self.arm_position())  # hold the arm where the world put it
         self.set_fingers(self.fingers_closed())
 
@@ -111,7 +112,7 @@ class Khepera:
         return bool((data[left] + data[right]) / 2 < self._finger_middle)
 
     def object_in_gripper(self) -> bool:
-        """The beam from one pad reaches something nearer than the other pad."""
+        # the beam from one pad reaches something nearer than the other pad
         if self._barrier_cut is not None:
             return self._barrier_cut
         data, (left, right) = self._sensordata, self._finger_openings
@@ -126,14 +127,9 @@ class Khepera:
     def set_speed(self, left: int, right: int) -> None:
         left = max(-MAX_SPEED, min(MAX_SPEED, int(round(left))))
         right = max(-MAX_SPEED, min(MAX_SPEED, int(round(right))))
-        self._speed = (left, right)
         ctrl = self._ctrl
         ctrl[self._wheels[0]] = self.units.speed_to_wheel_rate(left)
         ctrl[self._wheels[1]] = self.units.speed_to_wheel_rate(right)
-
-    def speed(self) -> tuple[int, int]:
-        """The last speed command, as the real robot reports it."""
-        return self._speed
 
     def set_arm_position(self, position: int) -> None:
         position = int(min(units.ARM_DOWN, max(units.ARM_MIN, round(position))))
@@ -143,3 +139,14 @@ class Khepera:
         target = self._finger_closed if closed else self._finger_open
         for finger in self._fingers:
             self._ctrl[finger] = target
+
+
+def _protocol_docstrings(cls: type, protocol: type) -> None:
+    """Give ``cls``'s methods that have none the docstrings of ``protocol``'s: one text, two places."""
+    for name, method in vars(protocol).items():
+        mine = vars(cls).get(name)
+        if callable(mine) and not mine.__doc__ and getattr(method, "__doc__", None):
+            mine.__doc__ = method.__doc__
+
+
+_protocol_docstrings(Khepera, api.Khepera)

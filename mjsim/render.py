@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import copy
 import math
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -22,6 +23,16 @@ import numpy as np
 
 #: view name -> (camera in the scene, default image size as (width, height))
 VIEWS = {"top": ("top_view", (960, 960)), "photo": ("photo_view", (1280, 960))}
+
+
+def unavailable() -> str | None:
+    """Why offscreen rendering cannot work here, in one sentence, where that can be told without trying
+    (trying an OpenGL that needs a display, where there is none, can end the process); None otherwise."""
+    backend = os.environ.get("MUJOCO_GL", "").lower()
+    if backend in ("glx", "glfw") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        return (f"MUJOCO_GL={backend} needs a display and there is none (DISPLAY is not set); unset MUJOCO_GL "
+                f"or set it to egl to render offscreen")
+    return None
 
 
 @dataclass(frozen=True)
@@ -146,16 +157,29 @@ def interpolate_pose(model: mujoco.MjModel, times: np.ndarray, poses: np.ndarray
 
 
 def save_png(path: Path, image: np.ndarray) -> None:
+    """Write an RGB image to a PNG, whole or not at all (under ``name.partial.png`` until it is whole)."""
     import imageio.v3 as iio
 
-    iio.imwrite(path, image)
+    path = Path(path)
+    tmp = path.with_name(f"{path.stem}.partial{path.suffix}")
+    try:
+        iio.imwrite(tmp, image, extension=".png")
+        tmp.replace(path)
+    finally:
+        tmp.unlink(missing_ok=True)
 
 
 def save_video(path: Path, frames, fps: int = 30) -> None:
-    """Write RGB frames to an MP4 (H.264 through imageio's ffmpeg, its fast preset)."""
+    """Write RGB frames to an MP4 (H.264 through imageio's ffmpeg, its fast preset), whole or not at all."""
     import imageio.v2 as imageio
 
-    with imageio.get_writer(path, fps=fps, codec="libx264", quality=7, macro_block_size=16,
-                            ffmpeg_params=["-preset", "veryfast"]) as writer:
-        for frame in frames:
-            writer.append_data(frame)
+    path = Path(path)
+    tmp = path.with_name(f"{path.stem}.partial{path.suffix}")
+    try:
+        with imageio.get_writer(tmp, fps=fps, codec="libx264", quality=7, macro_block_size=16,
+                                ffmpeg_params=["-preset", "veryfast"]) as writer:
+            for frame in frames:
+                writer.append_data(frame)
+        tmp.replace(path)
+    finally:
+        tmp.unlink(missing_ok=True)

@@ -20,7 +20,7 @@ import mujoco
 import numpy as np
 
 from mjsim import handoff
-from mjsim.ir import IRParameters, IRSensors
+from mjsim.ir import IRModel, IRSensors
 from mjsim.khepera import Khepera
 
 SENSING_PERIOD = 0.02  # s: the Khepera updates all 8 proximity values every 20 ms
@@ -144,10 +144,12 @@ class Simulation:
     Args:
       world: a built ``mjsim.World``.
       rng: the run's generator (IR gains and noise).
-      controllers: one object with ``step(robot, time)`` per robot, or None to drive robots by hand
-        (commands given between ticks take effect at the start of the next one).
-      control_period: seconds between controller calls, a whole multiple of the sensing period.
-      ir_params: the IR model's parameters.
+      controllers: one object with ``step(robot, time)`` per robot (``controllers.api.Controller``), or
+        None to drive robots by hand (commands given between ticks take effect at the start of the next
+        one). Each one's ``reset()``, where it has one, is called here and by ``reset``.
+      control_period: seconds between controller calls, a whole multiple of the sensing period; by
+        default the controllers' own ``control_period`` (which must agree), else the sensing period.
+      ir: the IR sensors' model (``mjsim.ir.IRModel``: the real Khepera's fit by default).
       nominal_ir: gain 1, no noise (calibration).
       threaded: let the robots sense and decide on a second thread while the physics steps (True), or
         not (False), or time both as it goes and keep the faster ("auto", or a ``ThreadChoice`` of one's
@@ -156,7 +158,7 @@ class Simulation:
     """
 
     def __init__(self, world, rng: np.random.Generator, controllers: Sequence | None = None,
-                 control_period: float = SENSING_PERIOD, ir_params: IRParameters = IRParameters(),
+                 control_period: float | None = None, ir: IRModel = IRModel(),
                  nominal_ir: bool = False, threaded: bool | str = False):
         self.world = world
         self.model, self.data = world.model, world.data
@@ -164,10 +166,12 @@ class Simulation:
         self.sensed = SensedState(self.data)
         self._commands = self.data.ctrl.copy()
         self.robots = [Khepera(world, i, self.sensed.frame, self._commands) for i in range(world.n_robots)]
-        self.ir = IRSensors(world, rng, ir_params, nominal=nominal_ir)
+        self.ir = IRSensors(world, rng, ir, nominal=nominal_ir)
         if controllers is not None and len(controllers) != world.n_robots:
             raise ValueError(f"{len(controllers)} controllers for {world.n_robots} robots")
         self.controllers = controllers
+        if control_period is None:
+            control_period = _controllers_period(controllers)
         self.steps_per_tick = _whole_ratio(SENSING_PERIOD, self.model.opt.timestep, "sensing period", "timestep")
         self.ticks_per_control = _whole_ratio(control_period, SENSING_PERIOD, "control period", "sensing period")
         self.ticks = 0
@@ -182,6 +186,7 @@ class Simulation:
         self._deciding = None
         if threaded is True or self.thread_choice is not None:
             self._deciding = handoff.HandOff(self._sense_and_decide)
+        self._reset_controllers()
         self.sense()
 
     @property
@@ -194,11 +199,19 @@ class Simulation:
         self._hand_out_ir()
 
     def reset(self) -> None:
-        """The world back as built (``World.reset``), the robots' pending commands with it, time 0."""
+        """The world back as built (``World.reset``), the robots' pending commands with it, time 0, and
+        each controller's ``reset()`` called where it has one."""
         self.world.reset()
         np.copyto(self._commands, self.data.ctrl)
         self.ticks = 0
+        self._reset_controllers()
         self.sense()
+
+    def _reset_controllers(self) -> None:
+        for controller in self.controllers or ():
+            reset = getattr(controller, "reset", None)
+            if callable(reset):
+                reset()
 
     def tick(self) -> None:
         """Advance one sensing period.
@@ -283,6 +296,13 @@ class Simulation:
     def warnings(self) -> dict[str, int]:
         """MuJoCo warnings raised so far, by name; empty when there were none."""
         return {mujoco.mjtWarning(i).name: int(n) for i, n in enumerate(self.data.warning.number) if n}
+
+
+def _controllers_period(controllers) -> float:
+    periods = {getattr(c, "control_period", SENSING_PERIOD) for c in controllers or ()}
+    if len(periods) > 1:
+        raise ValueError(f"the controllers ask for different control periods ({sorted(periods)})")
+    return periods.pop() if periods else SENSING_PERIOD
 
 
 def _whole_ratio(period: float, unit: float, what: str, of: str) -> int:

@@ -1,20 +1,19 @@
 """Khepera units at the controller boundary, converted to and from SI in this one place.
 
-The figures come from the Khepera's serial protocol and the seed paper (see shared/reference/khepera.md):
-a speed unit is one encoder pulse per 10 ms, there are 12 pulses per mm of travel, and the gripper arm
-position p (0..255, 255 = down) maps to an arm angle of 0.784 degrees a step. The wheel radius is read
-from the compiled model, never re-typed here.
+The robot's units are those of ``controllers.api`` (their one home): a speed unit is one encoder pulse per
+10 ms, there are 12 pulses per mm of travel, and the gripper arm position p (0..255, 255 = down) maps to an
+arm angle of 0.784 degrees a step (sources in ``models/REFERENCES.md``). The wheel radius is read from the
+compiled model, never re-typed here.
 """
 
 import functools
 import math
 from dataclasses import dataclass
 
-PULSES_PER_MM = 12.0
+from controllers.api import ARM_DOWN, MAX_SPEED, PULSES_PER_MM  # noqa: F401 (MAX_SPEED: for mjsim.khepera)
+
 SPEED_UNIT_PULSES_PER_S = 100.0  # 1 unit = 1 pulse per 10 ms
-MAX_SPEED_UNITS = 127
 ARM_DEGREES_PER_STEP = 0.784
-ARM_DOWN = 255
 ARM_MIN = 0
 
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from controllers.api import ARM_UP
 from mjsim import assets, units
 
 WALL_HEIGHT = 0.08  # m; not given in the paper: above any seed held up by the gripper (a choice)
@@ -20,7 +21,6 @@ WALL_THICKNESS = 0.01
 ROBOT_CLEARANCE = 0.06  # m, centre of a robot to anything: its body plus the open fingers and a margin
 SEED_CLEARANCE = 0.012  # m, gap kept between a new seed and anything else when placing
 PLACEMENT_TRIES = 2000
-START_ARM_POSITION = 180  # arm up
 
 #: Surface kinds the IR model gives a reflectance to; ``World.geom_surface`` holds one per geom.
 SURFACES = ("wall", "seed", "robot", "band", "floor")
@@ -233,13 +233,57 @@ def _quat_z(angle: float) -> list[float]:
     return [math.cos(angle / 2), 0.0, 0.0, math.sin(angle / 2)]
 
 
+@dataclass(frozen=True)
+class Layout:
+    """Where a world's robots and seeds start: (x, y, heading) each, m and rad."""
+
+    robots: list[tuple[float, float, float]]
+    seeds: list[tuple[float, float, float]]
+
+
+def layout(config: WorldConfig, rng: np.random.Generator, robot_radius: float, seed_radius: float) -> Layout:
+    """Draw the start of a world: robots, then seeds, each at a random place clear of the others and of the
+    walls, with a random heading.
+
+    Raises:
+      WorldError: when there is no room left for one.
+    """
+    placer = _Placer(config.arena / 2, rng)
+    robots, seeds = [], []
+    for i in range(config.robots):
+        x, y = placer.place(ROBOT_CLEARANCE, f"robot {i + 1} of {config.robots}")
+        robots.append((x, y, rng.uniform(-math.pi, math.pi)))
+    for i in range(config.seeds):
+        x, y = placer.place(seed_radius + SEED_CLEARANCE, f"seed {i + 1} of {config.seeds}")
+        seeds.append((x, y, rng.uniform(-math.pi, math.pi)))
+    return Layout(robots, seeds)
+
+
+def check_layout(config: WorldConfig) -> None:
+    """Whether ``build_world(config)`` can lay its robots and seeds out, without building it.
+
+    Raises:
+      WorldError: as ``build_world`` would, in the same sentence.
+    """
+    config.check()
+    robot_radius, seed_radius, _ = _model_sizes(_robot_spec(), mujoco.MjSpec.from_file(str(assets.SEED_XML)))
+    layout(config, np.random.default_rng(config.seed), robot_radius, seed_radius)
+
+
+def _model_sizes(robot_spec: mujoco.MjSpec, seed_spec: mujoco.MjSpec) -> tuple[float, float, float]:
+    """The robot's radius, and the seed's radius and half height, from the compiled MJCF."""
+    robot_radius = float(robot_spec.compile().geom("body").size[0])
+    seed_radius, seed_half_height = (float(v) for v in seed_spec.compile().geom("seed").size[:2])
+    return robot_radius, seed_radius, seed_half_height
+
+
 def build_world(config: WorldConfig, rng: np.random.Generator | None = None) -> World:
     """Build and compile the world ``config`` asks for.
 
     Args:
       config: arena side, numbers of robots and seeds, random seed and physics timestep.
       rng: the run's random generator; made from ``config.seed`` when not given. Placement draws
-        from it, so the same generator state gives the same world.
+        from it (``layout``), so the same generator state gives the same world.
 
     Raises:
       WorldError: for a request that cannot be met (no robot, negative counts, no room, tiny arena).
@@ -249,10 +293,7 @@ def build_world(config: WorldConfig, rng: np.random.Generator | None = None) -> 
 
     robot_spec = _robot_spec()
     seed_spec = mujoco.MjSpec.from_file(str(assets.SEED_XML))
-    probe = robot_spec.compile()
-    robot_radius = float(probe.geom("body").size[0])
-    seed_probe = seed_spec.compile()
-    seed_radius, seed_half_height = (float(v) for v in seed_probe.geom("seed").size[:2])
+    robot_radius, seed_radius, seed_half_height = _model_sizes(robot_spec, seed_spec)
 
     spec = mujoco.MjSpec()
     spec.copy_during_attach = True  # the robot and seed specs are attached many times
@@ -280,18 +321,15 @@ def build_world(config: WorldConfig, rng: np.random.Generator | None = None) -> 
     spec.stat.center = [0, 0, 0]
     _add_arena(spec, config.arena)
 
-    placer = _Placer(config.arena / 2, rng)
+    start = layout(config, rng, robot_radius, seed_radius)
     prefixes = []
-    for i in range(config.robots):
-        x, y = placer.place(ROBOT_CLEARANCE, f"robot {i + 1} of {config.robots}")
-        heading = rng.uniform(-math.pi, math.pi)
+    for i, (x, y, heading) in enumerate(start.robots):
         frame = spec.worldbody.add_frame(pos=[x, y, 0.0], quat=_quat_z(heading))
         prefix = f"robot{i}/"
         spec.attach(robot_spec, prefix=prefix, frame=frame)
         prefixes.append(prefix)
-    for i in range(config.seeds):
-        x, y = placer.place(seed_radius + SEED_CLEARANCE, f"seed {i + 1} of {config.seeds}")
-        frame = spec.worldbody.add_frame(pos=[x, y, 0.0], quat=_quat_z(rng.uniform(-math.pi, math.pi)))
+    for i, (x, y, heading) in enumerate(start.seeds):
+        frame = spec.worldbody.add_frame(pos=[x, y, 0.0], quat=_quat_z(heading))
         spec.attach(seed_spec, prefix=f"seed{i}/", frame=frame)
     for i in range(config.seeds):
         spec.body(f"seed{i}/seed").sleep = mujoco.mjtSleepPolicy.mjSLEEP_INIT
@@ -315,7 +353,7 @@ def build_world(config: WorldConfig, rng: np.random.Generator | None = None) -> 
 
 def _start_pose(model: mujoco.MjModel, data: mujoco.MjData, prefix: str) -> None:
     """Arm up and fingers open, as a Khepera starts an experiment (the MJCF's zero pose is arm down)."""
-    data.qpos[model.joint(prefix + "arm_lift").qposadr[0]] = units.arm_position_to_angle(START_ARM_POSITION)
+    data.qpos[model.joint(prefix + "arm_lift").qposadr[0]] = units.arm_position_to_angle(ARM_UP)
     for finger in ("left_finger", "right_finger"):
         joint = model.joint(prefix + finger)
         data.qpos[joint.qposadr[0]] = joint.range[1]

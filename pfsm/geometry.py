@@ -16,7 +16,7 @@ a cluster when that place lies in the cluster's detection area, so a cluster is 
       a(n) = pi R^2 + 2 R (n - 1) seed_spacing.
 
 The sizes come in as parameters: ``khepera pfsm`` reads the radii from the MJCF and measures the range with
-the 3D model's IR sensors (``mjsim.calibration.seed_notice_distance``). Because a(n) is linear in n, the
+the 3D model's IR sensors (``mjsim.ir_bench.seed_notice_distance``). Because a(n) is linear in n, the
 total area of all clusters depends only on how many clusters there are and how many seeds lie in them.
 """
 

@@ -46,7 +46,7 @@ def _pick_up_and_drop(rng, slip: float = 0.0):
             towards_tips = -world.data.geom_xmat[pad].reshape(3, 3)[:, 2]
             address = world.model.jnt_qposadr[world.model.body_jntadr[world.seed_body_ids[0]]]
             world.data.qpos[address:address + 3] += slip * towards_tips
-        if picked is not None and not controller.carrying and controller.behaviour_name == "searching":
+        if picked is not None and not controller.carrying and controller.behaviour == "searching":
             dropped = sim.time
             break
     return world, picked, dropped
@@ -161,7 +161,7 @@ def _behaviours(robot, seconds):
     for _ in range(int(seconds / 0.02)):
         controller.step(robot, 0.0)
         robot.step()
-        names.append(controller.behaviour_name)
+        names.append(controller.behaviour)
     return names
 
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from mjsim.calibration import IRBench
+from mjsim.ir_bench import IRBench
 from mjsim.ir import FIT_RANGE_MM, Lobe, WallResponse, read_wall_table
 from mjsim import WorldConfig, build_world
 from mjsim.simulation import Simulation

@@ -48,11 +48,11 @@ def test_rendering_from_recorded_poses_equals_the_live_render():
 
 
 def test_an_annotated_frame_draws_only_rings_over_the_view_and_the_rest_beside_it(tmp_path):
-    from experiments.cli.run import run_experiment
+    from experiments.runs import run_3d
     from experiments.experiment import Experiment
     from experiments.pictures import RunRecord, annotated
 
-    run_experiment(Experiment(robots=2, seeds=5, duration=4.0), tmp_path / "run", progress=False)
+    run_3d(Experiment(robots=2, seeds=5, duration=4.0), tmp_path / "run", progress=False)
     record = RunRecord.open(tmp_path / "run")
     for view, size in (("top", (640, 640)), ("photo", (864, 640))):
         camera = render.ArenaView(record.world, view, size=size)

@@ -31,10 +31,10 @@ def test_overrides_reach_every_file_in_both_simulators(tmp_path):
 
 
 def test_a_tiny_reproduction_writes_its_figures_report_and_resumes(tmp_path):
-    from experiments.cli.reproduce import reproduce
+    from experiments.reproduction.reproduce import reproduce
 
     out = tmp_path / "reproduce"
-    report = reproduce(["fig10"], out, replications=2, duration=20, progress=False)
+    report = reproduce(["fig10"], out, replications=2, duration=20, progress=False).report
     text = report.read_text()
     assert "## Figure 10" in text and "![fig10](fig10.png)" in text
     assert "## The paper's claims, one by one" in text

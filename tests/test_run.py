@@ -6,16 +6,16 @@ import numpy as np
 import pytest
 
 from experiments.experiment import Experiment
-from experiments.cli.run import run_experiment
+from experiments.runs import run_3d
 from experiments.records import TIMESERIES_COLUMNS as COLUMNS
-from experiments.runner.three_d import run_replication
+from experiments.runner.replication import run_replication
 
 
 @pytest.fixture(scope="module")
 def short_run(tmp_path_factory):
     experiment = Experiment(robots=3, seeds=10, duration=300, seed=21)
     out_a = tmp_path_factory.mktemp("a")
-    meta = run_experiment(experiment, out_a, jobs=1, progress=False)
+    meta = run_3d(experiment, out_a, jobs=1, progress=False).metadata
     return experiment, out_a, meta
 
 
@@ -62,26 +62,25 @@ def test_the_records_are_complete(short_run):
 
 def test_the_same_seed_gives_an_identical_timeseries(short_run, tmp_path):
     experiment, out, _ = short_run
-    run_experiment(experiment, tmp_path, jobs=1, progress=False)
+    run_3d(experiment, tmp_path, jobs=1, progress=False)
     assert (tmp_path / "timeseries.csv").read_bytes() == (out / "timeseries.csv").read_bytes()
 
 
 def test_replications_differ_and_parallel_runs_match_serial_ones(tmp_path):
     experiment = Experiment(robots=2, seeds=6, duration=20, replications=2, seed=4)
-    from experiments.records import RunFolder
-    from experiments.runner.three_d import load_poses
+    from experiments.records import RunFolder, read_poses
 
-    run_experiment(experiment, tmp_path / "serial", jobs=1, progress=False)
-    run_experiment(experiment, tmp_path / "parallel", jobs=2, progress=False)
+    run_3d(experiment, tmp_path / "serial", jobs=1, progress=False)
+    run_3d(experiment, tmp_path / "parallel", jobs=2, progress=False)
     for name in ("timeseries.csv", "encounters.csv", "occupancy.csv"):
         assert (tmp_path / "serial" / name).read_bytes() == (tmp_path / "parallel" / name).read_bytes(), name
     folder = RunFolder(tmp_path / "serial")
-    assert not np.array_equal(load_poses(folder, 0)[1][-1], load_poses(folder, 1)[1][-1])
+    assert not np.array_equal(*(read_poses(folder.replication_dir(i) / "poses.npz").qpos[-1] for i in (0, 1)))
 
 
 def test_the_cluster_budget_accounts_for_every_change_in_the_number_of_clusters():
     from experiments.diagnostics.cluster_budget import cluster_budget
-    from experiments.runner.three_d import replication_world
+    from experiments.runner.replication import replication_world
     from mjsim.clusters import measure, seed_centres
 
     experiment = Experiment(robots=2, seeds=8, arena=0.4, duration=60, seed=3)

@@ -1,22 +1,21 @@
 """The runner: resuming after an interruption, isolating a failing run, and the Ray backend."""
 
 import json
-import os
 
 import pytest
 
 import experiments.runner as runner
-from experiments.cli.run import configuration
 from experiments.errors import UserError
 from experiments.experiment import Experiment
 from experiments.records import RunFolder
+from experiments.runs import configuration_3d
 
 TINY = Experiment(robots=2, seeds=5, arena=0.4, duration=8, replications=3, seed=5)
 TABLES = ("timeseries.csv", "encounters.csv", "occupancy.csv")
 
 
 def run_into(out, experiment=TINY, **options):
-    return runner.run([configuration(experiment, out)], progress=False, **options)
+    return runner.run([configuration_3d(experiment, out)], progress=False, **options)
 
 
 @pytest.fixture(scope="module")
@@ -31,7 +30,7 @@ def stop_at(replication, error):
     real = runner.execute
 
     def execute(task, *args, **kwargs):
-        if task.replication == replication:
+        if task.key == replication:
             raise error
         return real(task, *args, **kwargs)
 
@@ -52,7 +51,7 @@ def test_an_interrupted_run_resumes_and_gives_the_same_files(uninterrupted, tmp_
     for name in TABLES:
         assert (tmp_path / name).read_bytes() == (uninterrupted / name).read_bytes(), name
     again = run_into(tmp_path, jobs=1)  # nothing left to do
-    assert again.ran == 0 and again.skipped == 3
+    assert again.ran == 0 and again.skipped == 3 and not again.repaired
 
 
 def test_a_failing_run_is_reported_and_the_others_go_on(uninterrupted, tmp_path, monkeypatch):
@@ -85,33 +84,35 @@ def test_local_processes_give_the_same_files(uninterrupted, tmp_path):
 
 def test_the_ray_backend_runs_a_tiny_sweep_on_a_local_ray(uninterrupted, tmp_path):
     pytest.importorskip("ray")
-    from experiments.cli.pfsm import run_model
-    from experiments.runner.macro import ModelSizes, pfsm_model
+    from experiments.runner.macro import ModelSizes
+    from experiments.runs import run_pfsm
 
     outcome = run_into(tmp_path / "3d", backend="ray", jobs=2)
     assert outcome.ran == 3 and not outcome.failed
     for name in TABLES:
         assert (tmp_path / "3d" / name).read_bytes() == (uninterrupted / name).read_bytes(), name
     sizes = ModelSizes(robot_radius=0.0275, seed_radius=0.008, detection_range=0.024)
-    model = pfsm_model(TINY, sizes)
-    run_model(TINY, model, tmp_path / "ray", backend="ray", jobs=2, progress=False)
-    run_model(TINY, model, tmp_path / "local", progress=False)
+    run_pfsm(TINY, tmp_path / "ray", sizes=sizes, backend="ray", jobs=2, progress=False)
+    run_pfsm(TINY, tmp_path / "local", sizes=sizes, progress=False)
     assert (tmp_path / "ray" / "timeseries.csv").read_bytes() == (tmp_path / "local" / "timeseries.csv").read_bytes()
     assert json.loads((tmp_path / "ray" / "run.json").read_text())["backend"] == "ray"
 
 
 def test_a_worker_takes_a_second_thread_once_the_other_tasks_leave_it_a_core(monkeypatch):
+    import multiprocessing
+    import os
+
     from experiments.runner import backends
     from mjsim.simulation import ThreadChoice
 
-    running = {"another task": 1}  # as the workers' shared dict holds the tasks running
+    running = multiprocessing.get_context("spawn").Value("i", 1)  # another task runs
     seen = {}
 
     def execute(task, progress, threaded, threads):
         choice = seen["choice"] = threaded
-        seen["running"] = dict(running)
+        seen["running"] = running.value
         seen["while both run"] = choice.threaded
-        del running["another task"]  # it finished
+        running.value -= 1  # the other one finished
         for _ in range(ThreadChoice.ASK_EVERY):
             choice.ticked(1.0)
         seen["once alone"] = choice.threaded
@@ -119,8 +120,9 @@ def test_a_worker_takes_a_second_thread_once_the_other_tasks_leave_it_a_core(mon
 
     monkeypatch.setattr(runner, "execute", execute)
     monkeypatch.setattr(os, "cpu_count", lambda: 2)
-    assert backends._guarded(None, None, 7, running) == ("result", None)
+    monkeypatch.setattr(backends._Worker, "running", running)
+    assert backends._guarded(None, 7) == ("result", None)
     assert isinstance(seen["choice"], ThreadChoice)
-    assert seen["running"] == {"another task": 1, 7: os.getpid()}
+    assert seen["running"] == 2
     assert seen["while both run"] is False and seen["once alone"] is True
-    assert running == {}  # the task counted itself out
+    assert running.value == 0  # the task counted itself out

@@ -59,7 +59,7 @@ def test_the_second_thread_changes_nothing_but_the_speed():
             ways.add(sim.thread_choice.threaded if sim.thread_choice else threaded)
             sim.tick()
         return (world.data.qpos.copy(), [r.proximity() for r in sim.robots],
-                [c.behaviour_name for c in controllers]), ways
+                [c.behaviour for c in controllers]), ways
 
     (plain, _), (threaded, _), (chosen, ways) = run(False), run(True), run("auto")
     assert ways == {True, False}
@@ -80,13 +80,13 @@ def test_a_watcher_sees_every_tick_start_frozen_and_the_controllers_before_they_
     plain = Simulation(world(), np.random.default_rng(8), controllers())
     expected = []
     for _ in range(n_ticks):
-        expected.append((plain.ticks, plain.data.qpos.copy(), [c.behaviour_name for c in plain.controllers],
+        expected.append((plain.ticks, plain.data.qpos.copy(), [c.behaviour for c in plain.controllers],
                          [len(c.decisions) for c in plain.controllers]))
         plain.tick()
     watched = Simulation(world(), np.random.default_rng(8), controllers(), threaded=threaded)
     seen = []
     watched.watch(lambda state, ticks: seen.append((ticks, state.qpos.copy(),
-                                                    [c.behaviour_name for c in watched.controllers],
+                                                    [c.behaviour for c in watched.controllers],
                                                     [len(c.decisions) for c in watched.controllers])))
     for _ in range(n_ticks):
         watched.tick()

@@ -17,7 +17,7 @@ def test_a_seed_knocked_over_is_reported_once_with_the_nearest_robot():
     for seed, x in enumerate((-0.1, 0.0, 0.15)):
         world.place_seed(seed, x, 0.1)
     controllers = [ClusteringController(np.random.default_rng(i)) for i in range(2)]
-    controllers[1].behaviour_name = "picking up the seed"
+    controllers[1].behaviour = "picking up the seed"
     watch = ToppleWatch(world)
     assert watch.update(1.0, controllers) == []
     joint = world.model.body_jntadr[world.seed_body_ids[2]]

@@ -1,10 +1,13 @@
 """The ``khepera`` command: the clustering experiment in 3D and in the PFSM, the paper's figures, the
-sensor-calibration studies."""
+sensor-calibration studies. Each subcommand's module parses and prints; the work is the library's."""
 
 from __future__ import annotations
 
 import argparse
+import os
+import signal
 import sys
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -101,6 +104,20 @@ def add_runner_options(parser) -> None:
                         help="with --backend ray: the address of a running Ray cluster (default: start one here)")
 
 
+def add_controller_options(parser) -> None:
+    parser.add_argument("--controller", metavar="SPEC",
+                        help="the robots' controller: package.module:Class, path/to/file.py:Class, or one of "
+                             "clustering (the paper's, default), braitenberg, random-walk; the experiment "
+                             "file's [controller] arguments are dropped when it names another class")
+    parser.add_argument("--controller-arg", action="append", default=[], dest="controller_args",
+                        metavar="KEY=VALUE", help="a keyword argument of the controller (VALUE as in TOML: "
+                                                  "6, 0.5, true, 'text', [1, 2]); repeat for more")
+    parser.add_argument("--measure", metavar="SPEC", help="a function of the world's truth called at every "
+                                                          "recorded moment: module:function or file.py:function")
+    parser.add_argument("--ir", type=Path, metavar="FILE",
+                        help="an IR model file (khepera calibrate ir --fit) for the robots' sensors")
+
+
 def experiment_from_args(args, base=None, **more):
     """The experiment the file and the options describe, or ``base`` (default: the reference setting)
     without a file; a bad one is a UserError."""
@@ -108,13 +125,45 @@ def experiment_from_args(args, base=None, **more):
 
     try:
         experiment = Experiment.from_toml(args.experiment) if args.experiment else (base or Experiment())
+        controller = _controller_table(experiment, getattr(args, "controller", None),
+                                       getattr(args, "controller_args", []))
         return experiment.with_overrides(robots=args.robots, seeds=args.seeds, arena=args.arena,
                                          duration=args.duration, replications=args.replications,
-                                         seed=args.seed, record_every=args.record_every, **more)
+                                         seed=args.seed, record_every=args.record_every, controller=controller,
+                                         measure=getattr(args, "measure", None),
+                                         ir=str(args.ir) if getattr(args, "ir", None) else None, **more)
     except ExperimentError as error:
         raise UserError(str(error))
     except TypeError as error:  # a TOML value of the wrong kind for a dataclass field
         raise UserError(f"The experiment is malformed ({error})")
+
+
+def _controller_table(experiment, spec: str | None, arguments: list[str]) -> dict | None:
+    """The ``[controller]`` table the options make of the experiment's: ``spec`` for its class (the
+    arguments the file gave another class dropped) and ``arguments`` (KEY=VALUE) on top."""
+    from experiments import loading
+    from experiments.experiment import ExperimentError
+
+    if spec is None and not arguments:
+        return None
+    table = dict(experiment.controller)
+    if spec is not None:
+        try:
+            chosen = loading.canonical(spec)
+        except loading.LoadError as error:
+            raise ExperimentError(f"{str(error).rstrip('.')}.")
+        if chosen != experiment.controller_class:
+            table = {}
+        table["class"] = chosen
+    for text in arguments:
+        key, equals, value = text.partition("=")
+        if not equals or not key.strip().isidentifier():
+            raise ExperimentError(f"--controller-arg wants KEY=VALUE, not '{text}'.")
+        try:
+            table[key.strip()] = tomllib.loads(f"value = {value}")["value"]
+        except tomllib.TOMLDecodeError:
+            table[key.strip()] = value  # plain text
+    return table
 
 
 def _join_negative_values(argv: list[str]) -> list[str]:
@@ -132,9 +181,21 @@ def _join_negative_values(argv: list[str]) -> list[str]:
     return joined
 
 
+def _stop_on_sigterm() -> None:
+    """SIGTERM stops a command as Ctrl-C does: what finished is kept, the workers are stopped."""
+
+    def stop(signum, frame):
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, stop)
+
+
 def main(argv: list[str] | None = None) -> None:
     argv = sys.argv[1:] if argv is None else argv
     args = build_parser().parse_args(_join_negative_values(list(argv)))
+    if "" not in sys.path and os.getcwd() not in sys.path:
+        sys.path.insert(0, os.getcwd())  # a controller's module in the current folder, as python -m finds it
+    _stop_on_sigterm()
     try:
         args.handler(args)
     except RunsFailed as error:
@@ -142,7 +203,8 @@ def main(argv: list[str] | None = None) -> None:
     except UserError as error:
         _fail(str(error))
     except KeyboardInterrupt:
-        _fail("Interrupted; what was finished is in the output folder", status=130)
+        _fail("Interrupted; what was finished is kept in the output folder, and the same command goes on from "
+              "there", status=130)
     except OSError as error:
         _fail(f"{error.strerror or error}: {error.filename}" if error.filename else str(error))
 

@@ -7,6 +7,8 @@ from pathlib import Path
 
 from experiments.errors import UserError
 
+MOST_MOMENTS = 100_000  # a replication's moments measured: a day's worth at one a second
+
 
 def add_parser(commands) -> None:
     from experiments.cli import positive_float
@@ -27,8 +29,14 @@ def add_parser(commands) -> None:
 def handle(args) -> None:
     from experiments.pictures import RunRecord
     from experiments.studies.vision_check import measure_run, write
+    from mjsim.simulation import SENSING_PERIOD
 
-    RunRecord.open(args.folder)  # a 3D run folder with a finished replication, or one sentence why not
+    record = RunRecord.open(args.folder)  # a 3D run folder with a finished replication, or one sentence why not
+    if args.every < SENSING_PERIOD:
+        raise UserError(f"--every must be at least the {SENSING_PERIOD * 1000:g} ms sensing period, not {args.every:g} s")
+    if record.duration / args.every > MOST_MOMENTS:
+        raise UserError(f"--every {args.every:g} s makes {record.duration / args.every:.0f} moments a replication; "
+                        f"give at most {MOST_MOMENTS} (--every {record.duration / MOST_MOMENTS:.3g} or more)")
     out = args.out or args.folder
     out.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()

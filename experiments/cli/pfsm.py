@@ -7,13 +7,13 @@ from pathlib import Path
 
 import numpy as np
 
-from experiments.errors import RunsFailed, UserError
+from experiments.errors import UserError
 from experiments.experiment import Experiment
 from experiments.records import RunFolder, write_json
 
 
 def add_parser(commands) -> None:
-    from experiments.cli import add_experiment_options
+    from experiments.cli import add_experiment_options, positive_int
 
     pfsm = commands.add_parser(
         "pfsm", help="the paper's probabilistic finite state machine (PFSM)",
@@ -26,7 +26,7 @@ def add_parser(commands) -> None:
                            "calibration.json, and run with them (the experiment defaults to that run's)")
     pfsm.add_argument("--calibration", type=Path, metavar="FILE",
                       help="run with the tables and rates of a calibration.json written before")
-    pfsm.add_argument("--min-count", type=int, default=10, dest="min_count",
+    pfsm.add_argument("--min-count", type=positive_int, default=10, dest="min_count",
                       help="with --calibrate-from: sizes with fewer encounters take the fitted P(n) (default 10)")
     pfsm.add_argument("--single-seed", type=float, dest="single_seed", metavar="P",
                       help="probability that a robot carrying a seed and finding no cluster drops it alone "
@@ -38,82 +38,45 @@ def add_parser(commands) -> None:
 
 def handle(args) -> None:
     from experiments.cli import experiment_from_args
-    from experiments.runner.macro import ModelSizes, pfsm_model, read_calibration
+    from experiments.runner.macro import ModelSizes, calibrate_from, read_calibration
+    from experiments.runs import checked, pfsm_configuration, run_pfsm
 
     if args.calibrate_from and args.calibration:
         raise UserError("Give --calibrate-from or --calibration, not both")
     source = RunFolder(args.calibrate_from) if args.calibrate_from else None
-    base = Experiment(**source.metadata()["experiment"]) if source is not None else None
-    experiment = _pfsm_overrides(experiment_from_args(args, base=base), args)
-    sizes = ModelSizes.measure()
-    calibration = None
-    args.out.mkdir(parents=True, exist_ok=True)
+    if source is not None and args.out.resolve() == source.path.resolve():
+        raise UserError(f"--out must be another folder than the 3D run {source.path} it calibrates from")
+    base = None
     if source is not None:
-        calibration = calibrate_from(source, sizes, experiment, args.min_count)
+        base = Experiment.from_dict(source.metadata()["experiment"], f"{source.path}/run.json")
+    experiment = checked(_pfsm_overrides(experiment_from_args(args, base=base), args))
+    sizes = ModelSizes.measure()
+    calibration, where = None, "paper tables"
+    if source is not None:
+        calibration, where = calibrate_from(source, sizes, experiment, args.min_count), str(source.path)
+    elif args.calibration:
+        calibration, where = read_calibration(args.calibration), str(args.calibration)
+    pfsm_configuration(experiment, args.out, sizes, calibration, source=where).check_folder()  # before writing
+    if source is not None:
+        args.out.mkdir(parents=True, exist_ok=True)
         write_json(args.out / "calibration.json", calibration.to_dict())
         print_calibration(calibration, args.out / "calibration.json")
-    elif args.calibration:
-        calibration = read_calibration(args.calibration)
-    try:
-        model = pfsm_model(experiment, sizes, calibration)
-    except ValueError as error:
-        raise UserError(str(error))
-    outcome = run_model(experiment, model, args.out, backend=args.backend, jobs=args.jobs, address=args.address,
-                        extra={"calibration": str(args.calibrate_from or args.calibration or "paper tables")})
-    if outcome.failed:
-        raise RunsFailed(f"the PFSM run failed: {outcome.failed[0]}")
-    print_summary(RunFolder(args.out).metadata(), args.out, already=bool(outcome.skipped and not outcome.ran))
+    done = run_pfsm(experiment, args.out, calibration, where, sizes, backend=args.backend, jobs=args.jobs,
+                    address=args.address)
+    print_summary(done.metadata, args.out, already=bool(done.outcome.skipped and not done.outcome.ran))
 
 
 def _pfsm_overrides(experiment: Experiment, args) -> Experiment:
     """The command line's say over the ``[pfsm]`` table: --duration and --replications win over it too."""
-    from experiments.experiment import ExperimentError
+    from experiments.runs import with_pfsm_options
 
-    options = dict(experiment.pfsm)
-    for key, value in (("duration", args.duration), ("replications", args.replications),
-                       ("record_every", args.record_every),
-                       ("single_seed", args.single_seed), ("time_step", args.time_step)):
-        if value is not None:
-            options[key] = value
+    experiment = with_pfsm_options(experiment, duration=args.duration, replications=args.replications,
+                                   record_every=args.record_every, single_seed=args.single_seed,
+                                   time_step=args.time_step)
     if args.calibrate_from or args.calibration:
-        options.pop("calibration", None)
-    try:
-        return dataclasses.replace(experiment, pfsm=options).validated()
-    except ExperimentError as error:
-        raise UserError(str(error))
-
-
-def calibrate_from(source: RunFolder, sizes, experiment: Experiment, min_count: int = 10):
-    """The calibration estimated from a 3D run folder's encounters and occupancy."""
-    from pfsm import calibrate
-
-    meta = source.metadata()
-    if meta["simulator"] != "3d":
-        raise UserError(f"{source.path} is a PFSM run; calibrate from a 3D run folder (khepera run)")
-    encounters, occupancy = source.table("encounters.csv"), source.table("occupancy.csv")
-    run_experiment = Experiment(**meta["experiment"])
-    geometry = sizes.geometry(experiment.pfsm_options())
-    try:
-        calibration = calibrate(zip(encounters["carrying"], encounters["cluster_size"], encounters["outcome"],
-                                    encounters["clusters_present"]),
-                                zip(occupancy["carrying"], occupancy["n_clusters"], occupancy["seeds_on_floor"],
-                                    occupancy["robot_seconds"]),
-                                geometry, run_experiment.arena ** 2, min_count=min_count)
-    except ValueError as error:
-        raise UserError(f"Cannot calibrate from {source.path}: {error}")
-    calibration.details["source"] = {"folder": str(source.path), "experiment": meta["experiment"],
-                                     "replications": meta.get("replications_done")}
-    return calibration
-
-
-def run_model(experiment: Experiment, model, out: Path, backend: str = "local", jobs: int | None = None,
-              address: str | None = None, extra: dict | None = None, name: str = "", progress: bool | None = None):
-    from experiments import plotting, runner
-
-    config = runner.Configuration(name=name or out.name, simulator="pfsm", experiment=experiment,
-                                  folder=RunFolder(out), model=model, extra=extra or {},
-                                  finish=lambda c: plotting.run_figure(c.folder))
-    return runner.run([config], backend=backend, jobs=jobs, address=address, progress=progress)
+        table = {k: v for k, v in experiment.pfsm.items() if k != "calibration"}
+        experiment = dataclasses.replace(experiment, pfsm=table)
+    return experiment
 
 
 def print_calibration(calibration, path: Path) -> None:

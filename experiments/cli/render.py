@@ -51,5 +51,7 @@ def handle(args) -> None:
             name = f"video_r{record.replication}{'' if view == 'top' else '_' + view}.mp4"
             frames = render_video(record, out / name, view=view, speed=args.speed, fps=args.fps)
             written.append(f"{name} ({frames} frames)")
+    if not written:
+        raise UserError("Nothing was rendered")
     print(f"Rendered replication {record.replication} of {args.folder} in {time.perf_counter() - started:.1f} s: "
           f"wrote {out}/{', '.join(written)}")

@@ -1,4 +1,4 @@
-"""``khepera run``: the clustering experiment in 3D, its records, its figure and its pictures."""
+"""``khepera run``: the clustering experiment (or one's own) in 3D, its records, its figure and its pictures."""
 
 from __future__ import annotations
 
@@ -6,20 +6,19 @@ from pathlib import Path
 
 import numpy as np
 
-from experiments.errors import RunsFailed, UserError
-from experiments.experiment import Experiment
-from experiments.records import RunFolder
+from experiments.errors import UserError
 
 
 def add_parser(commands) -> None:
-    from experiments.cli import add_experiment_options
+    from experiments.cli import add_controller_options, add_experiment_options
 
     run = commands.add_parser("run", help="the clustering experiment in 3D (default: the paper's reference setting)",
                               description="Run the seed-clustering experiment in 3D. Without options: 3 robots, "
                                           "20 seeds, an 80 x 80 cm arena, 1200 simulated seconds, one "
-                                          "replication. Options override the experiment file. Running again "
-                                          "into the same folder goes on where it stopped.")
+                                          "replication, the paper's controller. Options override the experiment "
+                                          "file. Running again into the same folder goes on where it stopped.")
     add_experiment_options(run, "out/run")
+    add_controller_options(run)
     run.add_argument("--cluster-distance", type=float, dest="cluster_distance",
                      help="seeds whose centres are this close (m) belong to one cluster (default 0.03)")
     run.add_argument("--video", action="store_true", help="also render video.mp4 of the first replication")
@@ -28,61 +27,37 @@ def add_parser(commands) -> None:
 
 def handle(args) -> None:
     from experiments.cli import experiment_from_args
+    from experiments.runs import run_3d
 
     experiment = experiment_from_args(args, cluster_distance=args.cluster_distance)
-    check_layout(experiment)
-    run_experiment(experiment, args.out, jobs=args.jobs, video=args.video, backend=args.backend,
-                   address=args.address)
+    try:
+        done = run_3d(experiment, args.out, jobs=args.jobs, video=args.video, backend=args.backend,
+                      address=args.address)
+    except KeyboardInterrupt:
+        _print_if_any(args.out)
+        raise
+    meta = done.metadata
+    outcome = done.outcome
+    if outcome.repaired:
+        print(f"All {experiment.replications} replication(s) of this experiment were stored in {args.out}; "
+              f"its other files are made again from them.")
+    elif outcome.skipped and not outcome.ran and not outcome.failed:
+        print(f"All {experiment.replications} replication(s) of this experiment are already in {args.out}; "
+              f"nothing to run.")
+    print_summary(meta, args.out)
+    if args.video and not (args.out / "video.mp4").exists():
+        problem = next((w for w in meta.get("warnings", []) if w.startswith("no pictures")), "it was not made")
+        raise UserError(f"The records are whole in {args.out}, but video.mp4 is not: {problem}")
 
 
-def check_layout(experiment: Experiment) -> None:
-    """Build the first replication's world once, so that an impossible layout fails before any work."""
-    from mjsim.world import WorldConfig, WorldError, build_world
+def _print_if_any(out: Path) -> None:
+    from experiments.records import RunFolder
 
     try:
-        build_world(WorldConfig(arena=experiment.arena, robots=experiment.robots, seeds=experiment.seeds,
-                                timestep=experiment.timestep))
-    except WorldError as error:
-        raise UserError(str(error))
-
-
-def configuration(experiment: Experiment, out: Path, name: str = "", video: bool = False):
-    """The 3D configuration of ``experiment`` in ``out``, finishing with its figure and pictures."""
-    from experiments import pictures, plotting
-    from experiments.runner import Configuration
-
-    def finish(config):
-        plotting.run_figure(config.folder)
-        if config.folder.done_replications():
-            pictures.start_and_end(config.folder, video=video)
-
-    return Configuration(name=name or out.name, simulator="3d", experiment=experiment, folder=RunFolder(out),
-                         finish=finish)
-
-
-def run_experiment(experiment: Experiment, out: Path, jobs: int | None = None, video: bool = False,
-                   progress: bool | None = None, backend: str = "local", address: str | None = None) -> dict:
-    """Run the replications not yet in ``out``; returns the folder's run.json.
-
-    Raises:
-      RunsFailed: when some replication failed (the others are stored).
-      KeyboardInterrupt: after storing what finished, when interrupted.
-    """
-    from experiments import runner
-
-    config = configuration(experiment, out, video=video)
-    outcome = runner.run([config], backend=backend, jobs=jobs, address=address, progress=progress)
-    meta = RunFolder(out).metadata()
-    if outcome.skipped and not outcome.ran and not outcome.failed:
-        print(f"All {experiment.replications} replication(s) of this experiment are already in {out}; "
-              f"nothing to run.")
+        meta = RunFolder(out).metadata()
+    except UserError:
+        return
     print_summary(meta, out)
-    if outcome.interrupted:
-        raise KeyboardInterrupt
-    if outcome.failed:
-        raise RunsFailed(f"{len(outcome.failed)} of {experiment.replications} replications failed "
-                         f"(see above and {out}/run.json); the others are in {out}")
-    return meta
 
 
 def print_summary(meta: dict, out: Path) -> None:
@@ -93,8 +68,9 @@ def print_summary(meta: dict, out: Path) -> None:
     if not done:
         return
     final = np.array([np.nan if v is None else v for v in meta["final_mean_cluster_size"]], float)
+    controller = meta.get("controller", {}).get("class", "")
     print(f"{e['robots']} robots, {e['seeds']} seeds, {e['arena']:g} m arena, {e['duration']:g} s x "
-          f"{done} replication(s)")
+          f"{done} replication(s)" + (f", controller {controller}" if controller else ""))
     if np.isnan(final).all():
         print("  mean cluster size at the end: none, no seed on the floor")
     else:
@@ -106,7 +82,7 @@ def print_summary(meta: dict, out: Path) -> None:
     warnings = [w for w in meta["mujoco_warnings"] if w]
     print(f"  MuJoCo warnings: {warnings if warnings else 'none'}")
     wall = meta.get("wall_time_s") or 0.0
-    if wall > 0:
+    if wall > 0 and meta.get("status") == "finished":
         ran = sum(meta["replication_wall_time_s"])
         print(f"  {meta['sim_time_s']:g} simulated s in {wall:.1f} s of wall time "
               f"({meta['sim_time_s'] / wall:.1f}x real time); the replications took {ran:.1f} s in all")
@@ -115,4 +91,3 @@ def print_summary(meta: dict, out: Path) -> None:
                                  "video.mp4")
                if (out / name).exists()]
     print(f"  wrote {out}/{', '.join(written)} and replications/")
-

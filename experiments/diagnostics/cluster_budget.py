@@ -18,7 +18,7 @@ import numpy as np
 
 from experiments.diagnostics.common import parse_experiment, total_over_replications
 from experiments.experiment import Experiment
-from experiments.runner.three_d import second_thread, replication_simulation
+from experiments.runner.replication import second_thread, replication_simulation
 from mjsim.clusters import measure, seed_centres
 from mjsim.simulation import SENSING_PERIOD
 
@@ -40,7 +40,7 @@ def cluster_budget(experiment: Experiment, index: int) -> collections.Counter:
             robots = world.robot_poses()[:, :2]
             distance = np.linalg.norm(now[moved, None, :2] - robots[None, :, :], axis=2)
             controller = controllers[int(np.unravel_index(np.argmin(distance), distance.shape)[1])]
-            name = controller.behaviour_name + (" (carrying)" if controller.carrying else "")
+            name = controller.behaviour + (" (carrying)" if controller.carrying else "")
             changes[(name, n - clusters)] += 1
         centres, clusters = now, n
     return changes

@@ -30,13 +30,13 @@ import mujoco
 import numpy as np
 
 from experiments import runner
-from experiments.cli.run import configuration
 from experiments.diagnostics.topples import LYING_DEG, STANDING_DEG, topple_step
 from experiments.errors import UserError
 from experiments.experiment import Experiment
-from experiments.records import RunFolder, timeseries_arrays
+from experiments.records import RunFolder, read_poses, timeseries_arrays
 from experiments.reproduction.plan import PAPER
-from experiments.runner.three_d import load_poses, replication_world
+from experiments.runner.replication import replication_world
+from experiments.runs import configuration_3d
 from mjsim.clusters import held_up, seed_centres, seed_tilts
 
 GROUPS = ((1, 5), (11, 10), (21, 10), (31, 10), (41, 10))  # (seed, replications)
@@ -49,7 +49,7 @@ def knocked_over(folder: RunFolder, experiment: Experiment) -> tuple[int, int]:
     toppled = lying = 0
     for index in folder.done_replications():
         world, _, _ = replication_world(experiment, index)
-        _, poses = load_poses(folder, index)
+        poses = read_poses(folder.replication_dir(index) / "poses.npz").qpos
         standing = None
         for qpos in poses:
             world.data.qpos[:] = qpos
@@ -70,11 +70,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--jobs", type=int, default=None, help="replications at once (default: one per core)")
     args = parser.parse_args(argv)
     reference = Experiment.from_toml(PAPER / "reference.toml")
-    configurations = [configuration(dataclasses.replace(reference, seed=seed, replications=n),
-                                    args.out / f"seed_{seed}", name=f"seed {seed}")
-                      for seed, n in GROUPS]
-    for c in configurations:
-        c.finish = None  # the figures and pictures of each group are not needed here
+    configurations = [configuration_3d(dataclasses.replace(reference, seed=seed, replications=n),
+                                       args.out / f"seed_{seed}", name=f"seed {seed}", pictures=False)
+                      for seed, n in GROUPS]  # the pictures of each group are not needed here
     try:
         outcome = runner.run(configurations, jobs=args.jobs)
     except UserError as error:

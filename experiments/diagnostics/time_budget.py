@@ -16,7 +16,7 @@ import sys
 
 from experiments.diagnostics.common import parse_experiment
 from experiments.experiment import Experiment
-from experiments.runner.three_d import second_thread, replication_simulation
+from experiments.runner.replication import second_thread, replication_simulation
 from mjsim.simulation import SENSING_PERIOD
 
 
@@ -38,7 +38,7 @@ def time_budget(experiment: Experiment, index: int
     for _ in range(int(round(experiment.duration / SENSING_PERIOD))):
         sim.tick()
         for i, controller in enumerate(sim.controllers):
-            name = controller.behaviour_name
+            name = controller.behaviour
             time_in[name] += 1
             if carrying_at_decision[i] is not None and (name == "searching" or
                                                         len(controller.decisions) > decided[i]):

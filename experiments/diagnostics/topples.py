@@ -19,7 +19,7 @@ import numpy as np
 
 from experiments.diagnostics.common import parse_experiment
 from experiments.experiment import Experiment
-from experiments.runner.three_d import second_thread, replication_simulation
+from experiments.runner.replication import second_thread, replication_simulation
 from mjsim.clusters import held_up, seed_centres, seed_tilts
 from mjsim.simulation import SENSING_PERIOD
 
@@ -67,7 +67,7 @@ class ToppleWatch:
             robot = int(np.argmin(distance))
             controller = controllers[robot]
             found.append(Topple(self.replication, round(time, 2), int(seed), robot,
-                                controller.behaviour_name + (" (carrying)" if controller.carrying else ""),
+                                controller.behaviour + (" (carrying)" if controller.carrying else ""),
                                 bool(time - self._last_held[seed] < LOST_WITHIN_S)))
         return found
 

@@ -82,7 +82,7 @@ def draw(plan: Plan, figure: Figure, curves: dict[tuple[str, str], Curve], out: 
             axes[r][1].set_ylim(0, top)
     fig.suptitle(f"Figure {figure.name[3:]}: {figure.caption}", fontsize=10)
     fig.tight_layout()
-    fig.savefig(out / f"{figure.name}.png", dpi=110)
+    plotting.save(fig, out / f"{figure.name}.png", dpi=110)
     plt.close(fig)
     write_csv(out / f"{figure.name}.csv", CSV_COLUMNS, csv_rows)
     return [f"{figure.name}.png", f"{figure.name}.csv"]

@@ -7,7 +7,7 @@ import dataclasses
 
 import numpy as np
 
-from experiments.runner.macro import duration_and_replications, pfsm_model, run_pfsm
+from experiments.runner.macro import duration_and_replications, pfsm_model, simulate_pfsm
 
 EXPECTED_REPLICATIONS = 1000  # replications of the PFSM for its expected curve
 SWEEP_REPLICATIONS = 100
@@ -65,7 +65,7 @@ def single_seed_sweep(plan, sizes) -> list[tuple[float, list[float]]]:
     for value in SWEEP:
         experiment = dataclasses.replace(base, pfsm={**base.pfsm, "single_seed": value,
                                                      "replications": SWEEP_REPLICATIONS})
-        records = run_pfsm(experiment, pfsm_model(experiment, sizes))
+        records = simulate_pfsm(experiment, pfsm_model(experiment, sizes))
         mean = np.nanmean(records.mean_cluster_size, axis=0)
         duration, _ = duration_and_replications(experiment)
         rows.append((value, [float(mean[int(np.argmin(np.abs(records.times - min(t, duration))))])

@@ -9,6 +9,7 @@ from datetime import date
 from pathlib import Path
 
 
+from experiments.records import atomic
 from experiments.reproduction.claims import Claim
 from experiments.reproduction.curves import Curve
 from experiments.reproduction.plan import MODEL_NAMES, Plan
@@ -251,4 +252,5 @@ def write(path: Path, plan: Plan, curves: dict[tuple[str, str], Curve], claims: 
     add("")
     add("Figures and their curves: " + ", ".join(f"`{f}`" for f in files) + ". Run folders: "
         + ", ".join(f"`{m}/`" for m in ("3d", "pfsm", "pfsm-following", "pfsm-calibrated")) + ".")
-    path.write_text("\n".join(lines) + "\n")
+    with atomic(path) as tmp:
+        tmp.write_text("\n".join(lines) + "\n")

@@ -40,8 +40,8 @@ def _describe(error: BaseException) -> str:
 
 
 def _in_process(tasks, advance, finished) -> None:
-    from experiments.runner import execute
-    from experiments.runner.three_d import second_thread
+    from experiments import runner
+    from experiments.runner.replication import second_thread
 
     for task in tasks:
         reported = [0.0]
@@ -51,7 +51,7 @@ def _in_process(tasks, advance, finished) -> None:
             advance(task, seconds)
 
         try:
-            result = execute(task, progress, threaded=second_thread(1))
+            result = runner.execute(task, progress, threaded=second_thread(1))
         except KeyboardInterrupt:
             raise
         except Exception as error:  # a failing task is reported, the others go on
@@ -60,70 +60,96 @@ def _in_process(tasks, advance, finished) -> None:
         finished(task, result, None, reported[0])
 
 
-def _guarded(task, queue, key, running):
+class _Worker:
+    """What a pool's worker process shares with the others: set once in each by ``_start_worker``."""
+
+    progress = None  # a queue of (task key, simulated seconds) to the parent
+    running = None  # a shared count of the tasks running now
+
+
+def _start_worker(progress, running, parent: int) -> None:
+    """A worker's initializer: it ends with its parent, leaves Ctrl-C to the parent (which stops the pool),
+    and keeps the queue and the count it shares with the others."""
+    import signal
+
+    _end_with_parent(parent)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _Worker.progress, _Worker.running = progress, running
+
+
+def _end_with_parent(parent: int) -> None:
+    """Have the kernel kill this process when its parent dies (Linux), so that no worker outlives a
+    ``kill -9`` of the run."""
+    import ctypes
+    import signal
+
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL))  # PR_SET_PDEATHSIG
+    except (AttributeError, OSError):  # not Linux: the pool's own pipes end it with its next task
+        return
+    if os.getppid() != parent:  # the parent died before the call
+        os._exit(1)
+
+
+def _guarded(task, key):
     """Run a task in a worker process; failures come back as text, so that any error crosses over.
 
-    ``running`` (a manager's dict, shared by the workers) holds the tasks running now. A replication takes
-    a second thread while every task running could have two cores (``three_d.two_cores_each``), asked as
-    it goes: so the last of a run's replications do not run on one core beside idle ones.
+    A replication takes a second thread while every task running could have two cores
+    (``replication.two_cores_each``), asked as it goes: so the last of a run's replications do not run on
+    one core beside idle ones.
     """
-    from experiments.runner import execute
+    from experiments import runner
     from mjsim.simulation import ThreadChoice
 
-    running[key] = os.getpid()
+    running = _Worker.running
+    with running.get_lock():
+        running.value += 1
     try:
         threaded = ThreadChoice(spare_core=functools.partial(_two_cores_each, running))
-        return execute(task, lambda seconds: queue.put((key, seconds)), threaded=threaded, threads=1), None
+        return runner.execute(task, lambda seconds: _Worker.progress.put((key, seconds)), threaded=threaded,
+                              threads=1), None
     except Exception as error:
         return None, _describe(error) + "\n" + traceback.format_exc(limit=-3)
     finally:
-        running.pop(key, None)
+        with running.get_lock():
+            running.value -= 1
 
 
 def _two_cores_each(running) -> bool:
-    from experiments.runner.three_d import two_cores_each
+    from experiments.runner.replication import two_cores_each
 
-    return two_cores_each(len(running))
-
-
-def _leave_interrupts_to_the_parent() -> None:
-    """A worker's initializer: Ctrl-C reaches the whole process group, and the parent stops the pool."""
-    import signal
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    return two_cores_each(running.value)
 
 
 def _processes(tasks, jobs: int, advance, finished) -> None:
     context = multiprocessing.get_context("spawn")
-    with context.Manager() as manager:
-        queue, running = manager.Queue(), manager.dict()
-        pool = context.Pool(jobs, initializer=_leave_interrupts_to_the_parent)
-        try:
-            pending = {key: (task, pool.apply_async(_guarded, (task, queue, key, running)))
-                       for key, task in enumerate(tasks)}
-            reported = dict.fromkeys(pending, 0.0)
+    queue, running = context.SimpleQueue(), context.Value("i", 0)
+    pool = context.Pool(jobs, initializer=_start_worker, initargs=(queue, running, os.getpid()))
+    try:
+        pending = {key: (task, pool.apply_async(_guarded, (task, key))) for key, task in enumerate(tasks)}
+        reported = dict.fromkeys(pending, 0.0)
 
-            def drain():
-                while not queue.empty():
-                    key, seconds = queue.get()
-                    reported[key] += seconds
-                    advance(tasks[key], seconds)
+        def drain():
+            while not queue.empty():
+                key, seconds = queue.get()
+                reported[key] += seconds
+                advance(tasks[key], seconds)
 
-            while pending:
+        while pending:
+            drain()
+            for key in [k for k, (_, job) in pending.items() if job.ready()]:
+                task, job = pending.pop(key)
                 drain()
-                for key in [k for k, (_, job) in pending.items() if job.ready()]:
-                    task, job = pending.pop(key)
-                    drain()
-                    try:
-                        result, error = job.get()
-                    except Exception as crash:  # the worker itself died
-                        result, error = None, _describe(crash)
-                    finished(task, result, error.splitlines()[0] if error else None, reported[key])
-                time.sleep(0.05)
-            pool.close()
-        finally:
-            pool.terminate()
-            pool.join()
+                try:
+                    result, error = job.get()
+                except Exception as crash:  # the worker itself died
+                    result, error = None, _describe(crash)
+                finished(task, result, error.splitlines()[0] if error else None, reported[key])
+            time.sleep(0.05)
+        pool.close()
+    finally:
+        pool.terminate()
+        pool.join()
 
 
 def _ray(tasks, address: str | None, jobs: int, advance, finished) -> None:
@@ -161,7 +187,7 @@ def _ray_run(ray, tasks, advance, finished) -> None:
 
     @ray.remote(num_cpus=1, max_retries=0)
     def remote_task(task, key, progress):
-        from experiments.runner import execute
+        from experiments.runner.simulator import execute
 
         pending = [0.0]
 

@@ -1,24 +1,32 @@
-"""A configuration in the PFSM: the model an experiment asks for, its sizes read from the 3D model.
+"""The PFSM as the runner sees it (``PFSMRun``), the model an experiment asks for, and its calibration from a
+3D run folder.
 
 The detection areas' sizes are not typed here: the robot's and the seed's radii are read from
 ``models/khepera.xml`` and ``models/seed.xml`` once compiled, and the detection range is measured with the
-3D model's IR sensors (``mjsim.calibration.seed_notice_distance``, at the clustering controller's notice
+3D model's IR sensors (``mjsim.ir_bench.seed_notice_distance``, at the clustering controller's notice
 threshold) unless the experiment's ``[pfsm]`` table gives one.
+
+A PFSM run is one task for all its replications. It is stored as the folder's ``timeseries.csv`` and
+``pfsm.json`` last (the experiment, the model, a summary and the time series' SHA-256); ``assemble`` adds
+the figure.
 """
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
 from controllers.clustering import ClusteringParameters
 from experiments.errors import UserError
 from experiments.experiment import Experiment, PFSMOptions
-from experiments.records import TIMESERIES_COLUMNS, RunFolder, write_csv
-from pfsm import PFSM, Calibration, Geometry, Records, paper_tables
+from experiments.records import TIMESERIES_COLUMNS, RunFolder, as_json, damaged, digests, read_json, write_csv, write_json
+from experiments.runner.simulator import Assembled, Stored, Task
+from pfsm import PFSM, Calibration, Geometry, Records, calibrate, paper_tables
+
+MARKER = "pfsm.json"
 
 
 @dataclass(frozen=True)
@@ -35,7 +43,7 @@ class ModelSizes:
         import mujoco
 
         from mjsim import assets
-        from mjsim.calibration import seed_notice_distance
+        from mjsim.ir_bench import seed_notice_distance
 
         robot = mujoco.MjModel.from_xml_path(str(assets.ROBOT_XML))
         seed = mujoco.MjModel.from_xml_path(str(assets.SEED_XML))
@@ -51,12 +59,16 @@ class ModelSizes:
 
 
 def read_calibration(path: str | Path) -> Calibration:
-    try:
-        return Calibration.from_dict(json.loads(Path(path).read_text()))
-    except FileNotFoundError:
+    """A ``calibration.json``, checked.
+
+    Raises:
+      UserError: for a missing, damaged or foreign file.
+    """
+    path = Path(path)
+    if not path.is_file():
         raise UserError(f"There is no calibration file {path}")
-    except json.JSONDecodeError:
-        raise UserError(f"{path} is not valid JSON")
+    try:
+        return Calibration.from_dict(read_json(path))
     except ValueError as error:
         raise UserError(f"{path} is {error}")
 
@@ -98,10 +110,87 @@ def describe(model: PFSM) -> dict:
             "iteration_time_s": model.iteration_time()}
 
 
-def run_pfsm(experiment: Experiment, model: PFSM, threads: int | None = None) -> Records:
+def simulate_pfsm(experiment: Experiment, model: PFSM, threads: int | None = None) -> Records:
+    """The PFSM's records of ``experiment`` (its own duration, replications and recording where it has them)."""
     duration, replications = duration_and_replications(experiment)
     every = experiment.pfsm_options().record_every or experiment.record_every
     return model.simulate(duration, replications, experiment.seed, every, threads=threads)
+
+
+@dataclass(frozen=True)
+class PFSMRun:
+    """The PFSM of ``model`` (``Simulator``); ``figure``: ``mean_cluster_size.png``."""
+
+    model: PFSM
+    figure: bool = True
+    name: str = "pfsm"
+
+    def description(self, experiment: Experiment) -> dict:
+        return {"model": describe(self.model)}
+
+    def metadata(self, experiment: Experiment) -> dict:
+        return {}
+
+    def keys(self, experiment: Experiment) -> list:
+        return [None]
+
+    def sim_seconds(self, experiment: Experiment) -> float:
+        duration, replications = duration_and_replications(experiment)
+        return duration * replications
+
+    def cost(self, experiment: Experiment) -> float:
+        return 0.0
+
+    def run(self, task: Task, progress: Callable[[float], None] | None, threaded, threads) -> Records:
+        records = simulate_pfsm(task.experiment, self.model, threads)
+        if progress is not None:
+            progress(self.sim_seconds(task.experiment))
+        return records
+
+    def stored(self, folder: RunFolder, experiment: Experiment) -> Stored:
+        path = folder.path / MARKER
+        if not path.exists():
+            return Stored([])
+        try:
+            marker = read_json(path)
+        except UserError:
+            return Stored([], [f"{path} is damaged; the PFSM runs again"])
+        mine = as_json({"experiment": experiment.to_dict(), **self.description(experiment)})
+        if {k: marker.get(k) for k in mine} != mine:
+            return Stored([], [f"{path} is of another PFSM run; it runs again"])
+        broken = damaged(folder.path, marker.get("files", {}))
+        if broken:
+            return Stored([], [f"{folder.path / broken[0]} is damaged; the PFSM runs again"])
+        return Stored([None])
+
+    def store(self, folder: RunFolder, task: Task, result: Records) -> None:
+        (folder.path / MARKER).unlink(missing_ok=True)
+        save_pfsm(folder, result)
+        duration, replications = duration_and_replications(task.experiment)
+        summary = {"replications_done": replications, "sim_time_s": duration * replications,
+                   "final_mean_cluster_size_mean": _mean(result.mean_cluster_size[:, -1]),
+                   "final_largest_cluster_mean": _mean(result.largest_cluster[:, -1])}
+        write_json(folder.path / MARKER, {"experiment": task.experiment.to_dict(), **self.description(task.experiment),
+                                          "summary": summary, "files": digests(folder.path, ["timeseries.csv"])})
+
+    def assemble(self, folder: RunFolder, experiment: Experiment) -> Assembled:
+        from experiments import plotting
+
+        files = ["timeseries.csv"]
+        if self.figure:
+            plotting.run_figure(folder, experiment)
+            files.append("mean_cluster_size.png")
+        return Assembled(self.summarise(folder, experiment), files)
+
+    def summarise(self, folder: RunFolder, experiment: Experiment) -> dict:
+        if not self.stored(folder, experiment).keys:
+            return {"replications_done": 0}
+        return read_json(folder.path / MARKER)["summary"]
+
+
+def _mean(values: np.ndarray) -> float | None:
+    finite = values[np.isfinite(values)]
+    return float(finite.mean()) if len(finite) else None
 
 
 def save_pfsm(folder: RunFolder, records: Records) -> None:
@@ -115,3 +204,37 @@ def save_pfsm(folder: RunFolder, records: Records) -> None:
     integer = [c != "mean_cluster_size" and c != "time_s" for c in TIMESERIES_COLUMNS]
     rows = ([int(v) if whole else float(v) for v, whole in zip(row, integer)] for row in table)
     write_csv(folder.path / "timeseries.csv", TIMESERIES_COLUMNS, rows)
+
+
+def calibrate_from(source: RunFolder, sizes: ModelSizes, experiment: Experiment, min_count: int = 10) -> Calibration:
+    """The PFSM's calibration estimated from a finished 3D run folder's encounters and occupancy.
+
+    Raises:
+      UserError: for a folder that is not a finished 3D run of a controller reporting its decisions, or
+        whose records cannot be read or calibrated on.
+    """
+    if isinstance(min_count, bool) or not isinstance(min_count, int) or min_count < 1:
+        raise UserError(f"--min-count must be a whole number of at least 1, not {min_count!r}")
+    meta = source.metadata()
+    if meta["simulator"] != "3d":
+        raise UserError(f"{source.path} is a PFSM run; calibrate from a 3D run folder (khepera run)")
+    if meta.get("status") != "finished":
+        raise UserError(f"{source.path} is not a finished run (its run.json says {meta.get('status')!r}); "
+                        f"run it again to finish it, then calibrate from it")
+    if meta.get("encounters_from", "decisions") != "decisions":
+        raise UserError(f"The controller of {source.path} reports no decisions, so its encounters hold no cluster "
+                        f"found and left; the PFSM cannot be calibrated from it")
+    encounters, occupancy = source.table("encounters.csv"), source.table("occupancy.csv")
+    run_experiment = Experiment.from_dict(meta["experiment"], f"{source.path}/run.json")
+    geometry = sizes.geometry(experiment.pfsm_options())
+    try:
+        calibration = calibrate(zip(encounters["carrying"], encounters["cluster_size"], encounters["outcome"],
+                                    encounters["clusters_present"]),
+                                zip(occupancy["carrying"], occupancy["n_clusters"], occupancy["seeds_on_floor"],
+                                    occupancy["robot_seconds"]),
+                                geometry, run_experiment.arena ** 2, min_count=min_count)
+    except ValueError as error:
+        raise UserError(f"Cannot calibrate from {source.path}: {error}")
+    calibration.details["source"] = {"folder": str(source.path), "experiment": meta["experiment"],
+                                     "replications": meta.get("replications_done")}
+    return calibration

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from mjsim.calibration import IRBench
+from mjsim.ir_bench import IRBench
 from mjsim.ir import N_SENSORS, read_wall_table
 from experiments import plotting
 
@@ -68,7 +68,7 @@ def plot_response(path: Path, target: str, distances, result: np.ndarray) -> Non
     axes[0, 0].legend(fontsize=7, loc="upper right")
     fig.suptitle(f"IR response against distance: {target} (simulated) and a wall (real Khepera)")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    plotting.save(fig, path, dpi=110)
     plt.close(fig)
 
 
@@ -89,7 +89,7 @@ def plot_lobes(path: Path, target: str, distances, headings, result: np.ndarray)
         ax.tick_params(labelsize=6)
     fig.colorbar(mesh, ax=fig.axes, shrink=0.6, label="reading (dark = saturated)")
     fig.suptitle(f"Detection lobes, target: {target} (bearing of the target around the robot, distance in mm)")
-    fig.savefig(path, dpi=110)
+    plotting.save(fig, path, dpi=110)
     plt.close(fig)
 
 

@@ -169,5 +169,5 @@ def _plot(path: Path, table, rate: float, n: int) -> None:
     ax.set_ylabel("object met (right answer)")
     ax.set_title(f"Discrimination: correct rate {rate:.2f} over {n} trials (paper: 0.89)")
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    plotting.save(fig, path, dpi=120)
     plt.close(fig)

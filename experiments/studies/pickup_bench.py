@@ -20,7 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from controllers.clustering import ClusteringController, ClusteringParameters
+from controllers.clustering import SEARCHING, ClusteringController, ClusteringParameters
+from experiments.loading import DEFAULT_CONTROLLER
 from experiments.experiment import Experiment, ExperimentError
 from mjsim import WorldConfig, build_world
 from mjsim.clusters import held_up, seed_centres, seed_tilts
@@ -50,7 +51,7 @@ def pickup_trial(params: ClusteringParameters, rng: np.random.Generator) -> Pick
     sim = Simulation(world, rng, [controller], control_period=params.control_period)
     for _ in range(int(round(TRIAL_TIME / SENSING_PERIOD))):
         sim.tick()
-        if controller.carrying and controller.behaviour_name == "searching":
+        if controller.carrying and controller.behaviour == SEARCHING:
             break
     centres = seed_centres(world)
     on_floor = ~held_up(centres)
@@ -71,7 +72,11 @@ def main(argv: list[str] | None = None) -> int:
     except (ExperimentError, OSError) as error:
         print(f"khepera: {error}", file=sys.stderr)
         return 2
-    params = experiment.controller_parameters()
+    if experiment.controller_class != DEFAULT_CONTROLLER:
+        print("khepera: the pick-up bench runs the paper's clustering controller; name no other class.",
+              file=sys.stderr)
+        return 2
+    params = ClusteringParameters.from_arguments(**experiment.controller_arguments)
     rngs = [np.random.default_rng(s) for s in np.random.SeedSequence(args.seed).spawn(args.trials)]
     trials = [pickup_trial(params, rng) for rng in rngs]
     picked = sum(t.picked for t in trials)

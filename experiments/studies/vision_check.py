@@ -98,8 +98,8 @@ def measure_run(path: Path, every: float = 10.0, progress: bool | None = None) -
     """Every replication of the run folder at ``path``, every ``every`` seconds."""
     from tqdm import tqdm
 
-    from experiments.pictures import RunRecord
-    from mjsim import render, vision
+    from experiments.pictures import RunRecord, open_view
+    from mjsim import vision
     from mjsim.clusters import held_up, measure
 
     folder = RunFolder(path)
@@ -113,7 +113,7 @@ def measure_run(path: Path, every: float = 10.0, progress: bool | None = None) -
         for replication in replications:
             record = RunRecord.open(path, replication)
             world = record.world
-            view = render.ArenaView(world, "top", size=SIZE)
+            view = open_view(world, "top", size=SIZE)
             try:
                 for t in times:
                     qpos = record.qpos(t)
@@ -178,6 +178,6 @@ def write(path: Path, moments: list[Moment]) -> dict:
     ax.grid(alpha=0.3)
     ax.legend(loc="upper left")
     fig.tight_layout()
-    fig.savefig(path / "vision.png", dpi=120)
+    plotting.save(fig, path / "vision.png", dpi=120)
     plt.close(fig)
     return summary
