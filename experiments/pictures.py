@@ -44,36 +44,34 @@ NOT_CARRYING_COLOUR = (200, 200, 200)
 
 @dataclass(frozen=True)
 class Activities:
-    """What the rings and the legend show: (label, colour, behaviours) each, and whether carrying a seed
-    wins over a behaviour shown as ``label``.
+    """What the rings and the legend show: (label, colour, behaviours) each, and the labels over which
+    carrying a seed wins.
 
     The paper's controller's behaviours are grouped as ``PAPER_ACTIVITIES``; another controller's each get
-    a colour of their own, and carrying wins over none. Where the controller reports no behaviour, the
-    rings say only whether a robot carries a seed.
+    a colour of their own (and carrying wins over none of them). Where the controller reports no behaviour,
+    the rings say only whether a robot carries a seed (the world's truth).
     """
 
     entries: tuple[tuple[str, tuple[int, int, int], tuple[str, ...]], ...]
-    carried_over: tuple[str, ...]
+    carried_over: tuple[str, ...] = ()
 
     @classmethod
     def of(cls, names: tuple[str, ...]) -> "Activities":
         paper = {b for _, _, behaviours in PAPER_ACTIVITIES for b in behaviours}
         if names and set(names) <= paper:
             return cls(PAPER_ACTIVITIES, SHOWN_CARRYING_IN)
-        entries = tuple((name, PALETTE[i % len(PALETTE)], (name,)) for i, name in enumerate(names))
-        carrying = ("carrying", CARRYING_COLOUR, ())
-        return cls(entries + (carrying,) if names else (("not carrying", NOT_CARRYING_COLOUR, ()), carrying), ())
-
-    @property
-    def carrying(self) -> int:
-        return next(i for i, (name, _, _) in enumerate(self.entries) if name == "carrying")
+        if names:
+            return cls(tuple((name, PALETTE[i % len(PALETTE)], (name,)) for i, name in enumerate(names)))
+        return cls((("not carrying", NOT_CARRYING_COLOUR, ()), ("carrying", CARRYING_COLOUR, ())))
 
     def index(self, behaviour: str | None, carrying: bool) -> int:
         """The entry a robot doing ``behaviour`` (None: not reported), carrying or not, is shown as."""
+        shown_carrying = next((i for i, (name, _, b) in enumerate(self.entries) if name == "carrying" and not b),
+                              None)
         for i, (name, _, behaviours) in enumerate(self.entries):
             if behaviour in behaviours:
-                return self.carrying if carrying and name in self.carried_over else i
-        return self.carrying if carrying else 0
+                return shown_carrying if carrying and name in self.carried_over else i
+        return shown_carrying if carrying and shown_carrying is not None else 0
 
 
 ACTIVITIES = Activities(PAPER_ACTIVITIES, SHOWN_CARRYING_IN)

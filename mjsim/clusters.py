@@ -30,8 +30,8 @@ def cluster_labels(xy: np.ndarray, distance: float) -> np.ndarray:
     """Connected components of the graph linking points (n, 2) closer than ``distance`` (single linkage):
     a label per point, 0 to the number of components less one.
 
-    Compiled: the runner measures on the thread that senses, once a simulated second and at decisions, and
-    there the interpreted union-find took a median of 216 us a call at 20 seeds, its code cold each time.
+    Compiled: the runner measures on the thread that senses, once a simulated second and at decisions,
+    where interpreted code runs cold each time (benchmarks/README.md).
     """
     xy = np.ascontiguousarray(xy, dtype=np.float64)
     if xy.ndim != 2 or xy.shape[1] != 2:

@@ -1,9 +1,8 @@
 """A second thread that takes one task a tick, handed over and back without waking a sleeping thread.
 
 A task handed to a sleeping thread, and waited for, wakes a thread twice. On a virtual machine's cores a
-wake-up can cost tens of microseconds: through a ``ThreadPoolExecutor`` the two took a median of 157 us on
-this project's 2-core machine (``benchmarks/second_thread.py`` times it), where a tick takes about 400 us.
-So each side here waits for the other by polling a counter in compiled code that has let go of Python's
+wake-up can cost a good share of a tick (``benchmarks/second_thread.py`` times it; benchmarks/README.md has
+the figures). So each side here waits for the other by polling a counter in compiled code that has let go of Python's
 GIL, yielding the core at every poll, for up to ``SPIN_SECONDS``; only then does it sleep, to be woken the
 slow way. A thread that asks for the GIL while the other holds it sleeps too, so the worker counts a task
 done from compiled code, after letting go of the GIL, and once handed a task waits ``GRACE_SECONDS`` for
@@ -157,8 +156,8 @@ class HandOff:
         """Wait until the task handed over is done; raise what it raised."""
         shared = self._shared
         # Mostly the task is done by now. Seen from Python, that costs no compiled call, whose GIL taken
-        # back made half of a tick's wait here (7 us of 12): the worker counts a task done after it last let
-        # go of the GIL, which this thread then took, so what the task wrote is seen here too.
+        # back was half of a tick's wait here: the worker counts a task done after it last let go of the
+        # GIL, which this thread then took, so what the task wrote is seen here too.
         if shared.counts[_DONE] < self._started and not _poll(shared.counts, _DONE, self._started, shared.polls, 0):
             shared.sleep_until(_DONE, self._started)
         if shared.error is not None:

@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 
+from mjsim.ir import IRModel
 from mjsim.simulation import Simulation
 from mjsim.world import WorldConfig, build_world
 
@@ -25,16 +26,17 @@ class IRBench:
       target: "wall", "seed" or "robot".
       rng: generator for the sensor gains and noise.
       nominal: every gain 1 and no noise.
+      ir: the IR sensors' model (the real Khepera's fit by default).
     """
 
-    def __init__(self, target: str, rng: np.random.Generator, nominal: bool = False):
+    def __init__(self, target: str, rng: np.random.Generator, nominal: bool = False, ir: IRModel = IRModel()):
         if target not in TARGETS:
             raise ValueError(f"unknown target {target!r}; choose one of {', '.join(TARGETS)}")
         self.target = target
         config = WorldConfig(arena=BENCH_ARENA, robots=2 if target == "robot" else 1,
                              seeds=1 if target == "seed" else 0, seed=int(rng.integers(2**31)))
         self.world = build_world(config, rng)
-        self.sim = Simulation(self.world, rng, nominal_ir=nominal)
+        self.sim = Simulation(self.world, rng, ir=ir, nominal_ir=nominal)
         model = self.world.model
         self.body_radius = self.world.robot_radius
         self.band_radius = float(model.geom(self.world.robot_prefixes[0] + "reflecting_band").size[0])
@@ -52,6 +54,19 @@ class IRBench:
             world.place_seed(0, self.body_radius + d + world.seed_radius, 0.0)
         else:
             world.place_robot(1, self.body_radius + d + self.band_radius, 0.0, math.pi)
+
+    def rays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """What robot 0's rays meet with the world as placed: per sensor and ray (8, rays), the distance
+        (m; inf for none), the cosine of incidence and the reflectance of the surface met (0 for none)."""
+        ir = self.sim.ir
+        self.sim.sensed.take()
+        ir.cast(self.sim.sensed)
+        rows = slice(0, ir.hit_geom.shape[0] // self.world.n_robots)
+        geom = ir.hit_geom[rows]
+        hit = geom >= 0
+        reflectance = np.array([ir.params.reflectance[s] for s in self.world.geom_surface])
+        return (np.where(hit, ir.hit_distance[rows], np.inf), np.where(hit, ir.hit_cosine[rows], 0.0),
+                np.where(hit, reflectance[np.maximum(geom, 0)], 0.0))
 
     def read(self, samples: int = 1) -> np.ndarray:
         """``samples`` readings (samples, 8) of robot 0 with the world as placed."""

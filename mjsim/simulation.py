@@ -46,7 +46,7 @@ class SensedState:
             setattr(self, name, getattr(self.frame, name))
         self._data = data
         # The arrays of an MjData stay where they are, but each attribute read makes a new view of one:
-        # kept, the views make the ten copies a third cheaper (3.5 us against 5, warm).
+        # kept, the views make the ten copies a third cheaper.
         self._copies = tuple((getattr(self, name), getattr(data, name)) for name in self.SENSED + self.WATCHED)
         self.take()
 
@@ -266,7 +266,7 @@ class Simulation:
         """The physics steps of one tick.
 
         Nothing reads MuJoCo's sensors (the joints') between ticks, so by default they are computed on the
-        last step only, in a second call: 0.4 % fewer instructions at 3 robots, 0.8 % at 10.
+        last step only, in a second call (a little under 1 % fewer instructions; benchmarks/README.md).
         ``in_one_call`` steps the whole tick in one call, sensors on: the Python between two calls needs the
         GIL, which the second thread may be holding. The dynamics do not depend on the sensors, so the
         trajectory is the same either way.

@@ -1,14 +1,14 @@
 """Compiling, in a second process, the kernels that a clone's first run would compile one after another.
 
 numba compiles this package's kernels at their first call and keeps them in its cache (``cache=True``), so
-a fresh clone's first run compiles them in turn on one core: the hand-off's polls, then the IR read (3.4 s
-here, its ray-geom test and distance bound compiled deep inside it), then the clusters' measure (1.7 s).
+a fresh clone's first run compiles them in turn on one core: the hand-off's polls, then the IR read (its
+ray-geom test and distance bound compiled deep inside it), then the clusters' measure.
 ``start`` spawns a process that compiles into the same cache the kernels the run reaches late: the ray-geom
 test and the distance bound, the sum of the rays into irradiances, the counts, and the clusters'. Where the
 run gets to them, it loads them from the cache instead. Two processes that race for a kernel do no harm:
 the run compiles whatever it does not find, as it would alone, and numba writes each cache file whole.
-Where every one is cached already (``cached``), no process is started. With an empty cache, a 60 s
-``khepera run`` took 4.5 s against 5.9 (two runs each, in turns).
+Where every one is cached already (``cached``), no process is started. What it saves a first run is in
+benchmarks/README.md.
 
 ``python -m mjsim.warm_up`` compiles them in the calling process.
 """

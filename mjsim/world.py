@@ -151,8 +151,8 @@ def _add_arena(spec: mujoco.MjSpec, side: float) -> None:
                     type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, diffuse=[0.5, 0.48, 0.45],
                     specular=[0.15, 0.15, 0.15], castshadow=True, bulbradius=0.05)
     _add_cameras(world, side)
-    # A plain, matte floor: a checker texture cost a photo frame a seventh to a third more (llvmpipe samples
-    # it in every pass over the floor's pixels), and a specular one shows the lights' highlight as rings.
+    # A plain, matte floor: a checker texture makes a photo frame dearer (llvmpipe samples it in every pass
+    # over the floor's pixels), and a specular one shows the lights' highlight as rings.
     spec.add_material(name="floor", rgba=[0.54, 0.54, 0.51, 1], specular=0.0)
     world.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[span, span, 0.05],
                    material="floor")

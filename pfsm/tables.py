@@ -96,10 +96,6 @@ class Table:
         out[0] = 0.0
         return np.clip(out, 0.0, 1.0)
 
-    def source(self, n: int) -> str:
-        """"given" or "fit" for size n."""
-        return "given" if n < len(self.given) and not math.isnan(self.given[n]) else "fit"
-
     @classmethod
     def from_values(cls, name: str, values, weights=None) -> "Table":
         """A table from values by size 0, 1, ... (NaN where unknown), fitted by the module's rule.

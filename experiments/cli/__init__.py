@@ -33,14 +33,20 @@ def number_range(text: str) -> np.ndarray:
     try:
         if ":" in text:
             parts = [float(p) for p in text.split(":")]
-            if len(parts) != 3 or parts[2] <= 0 or parts[1] < parts[0]:
+            if len(parts) != 3 or not all(np.isfinite(parts)) or parts[2] <= 0 or parts[1] < parts[0]:
+                raise ValueError
+            if (parts[1] - parts[0]) / parts[2] > 100_000:
                 raise ValueError
             start, stop, step = parts
             return np.round(np.arange(start, stop + step / 2, step), 9)
-        return np.array([float(p) for p in text.split(",")])
+        values = np.array([float(p) for p in text.split(",")])
+        if not np.all(np.isfinite(values)):
+            raise ValueError
+        return values
     except ValueError:
         raise argparse.ArgumentTypeError(
-            f"'{text}' is not a range: write start:stop:step with a positive step, a list a,b,c or a number")
+            f"'{text}' is not a range: write start:stop:step with a positive step (at most 100000 of them), a list "
+            f"a,b,c or a number, each finite")
 
 
 def positive_int(text: str) -> int:
@@ -50,6 +56,16 @@ def positive_int(text: str) -> int:
         raise argparse.ArgumentTypeError(f"'{text}' is not a whole number")
     if value < 1:
         raise argparse.ArgumentTypeError(f"{value} must be at least 1")
+    return value
+
+
+def non_negative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a whole number")
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{value} must be 0 or more")
     return value
 
 
