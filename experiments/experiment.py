@@ -38,13 +38,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from experiments import loading
+from experiments.errors import UserError
 from mjsim.clusters import DEFAULT_CLUSTER_DISTANCE
 from mjsim.simulation import SENSING_PERIOD  # records fall on whole sensing ticks
 
 SMALLEST_TIMESTEP = 1e-4  # s: 200 physics steps a sensing tick, a run that still ends
 
 
-class ExperimentError(ValueError):
+class ExperimentError(UserError, ValueError):
     """A bad experiment description; the message is one sentence for the user."""
 
 

@@ -20,6 +20,8 @@ import types
 from pathlib import Path
 from typing import Mapping
 
+from experiments.errors import UserError
+
 #: The project's controllers, by short name.
 BUILT_IN = {
     "clustering": "controllers.clustering:ClusteringController",
@@ -29,7 +31,7 @@ BUILT_IN = {
 DEFAULT_CONTROLLER = BUILT_IN["clustering"]
 
 
-class LoadError(ValueError):
+class LoadError(UserError, ValueError):
     """Code an experiment names that cannot be found or used; the message is one sentence."""
 
 

@@ -73,21 +73,40 @@ class Calibration:
                 size_max = max(int(s) for s in by_size)
                 given = [math.nan] * (size_max + 1)
                 for size, row in by_size.items():
+                    if str(int(size)) != str(size) or int(size) < 0:
+                        raise ValueError(f"the {name} table has a size {size!r}, not a whole number")
                     if row["source"] == "measured":
-                        given[int(size)] = float(row["used"])
+                        given[int(size)] = _share(row["used"], f"the {name} share of size {size}")
                 given[0] = 0.0
-                tables.append(Table(name=name, given=tuple(given),
-                                    fit=InverseLinear(float(entry["fit"]["a"]), float(entry["fit"]["b"]))))
+                a, b = (_finite(entry["fit"][k], f"the {name} fit's {k}") for k in ("a", "b"))
+                tables.append(Table(name=name, given=tuple(given), fit=InverseLinear(a, b)))
             rate = content["encounter_rate"]
+            rates = [_finite(rate[k], f"the encounter rate {k}") for k in ("without_seed", "with_seed")]
+            lone = _finite(content["lone_drop_rate"], "the lone-drop rate")
+            if min(rates + [lone]) < 0:
+                raise ValueError("a rate is negative")
             return cls(construction=tables[0], destruction=tables[1],
                        counts={n: content["tables"][n]["by_size"] for n in ("construction", "destruction")},
-                       encounter_rate=(float(rate["without_seed"]), float(rate["with_seed"])),
+                       encounter_rate=(rates[0], rates[1]),
                        encounter_rate_ci=(tuple(rate["ci95_without_seed"]), tuple(rate["ci95_with_seed"])),
-                       lone_drop_rate=float(content["lone_drop_rate"]),
+                       lone_drop_rate=lone,
                        details={k: v for k, v in content.items()
                                 if k not in ("tables", "encounter_rate", "lone_drop_rate")})
         except (KeyError, TypeError, ValueError) as error:
             raise ValueError(f"not a PFSM calibration ({type(error).__name__}: {error})") from None
+
+
+def _finite(value, what: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ValueError(f"{what} is {value!r}, not a finite number")
+    return float(value)
+
+
+def _share(value, what: str) -> float:
+    value = _finite(value, what)
+    if not 0.0 <= value <= 1.0:
+        raise ValueError(f"{what} is {value:g}, not a share from 0 to 1")
+    return value
 
 
 def wilson_interval(successes: int, trials: int) -> tuple[float, float]:

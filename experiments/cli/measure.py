@@ -46,9 +46,14 @@ def handle(args) -> None:
     summary = write(out, moments)
     print(f"Measured {summary['moments']} moments from pictures in {time.perf_counter() - started:.1f} s:")
     print(f"  seeds counted right (on the floor and not hidden) in {summary['count_right']:.1%} of moments")
-    print(f"  mean cluster size within 5 % of the ground truth in {summary['size_within_5_percent']:.1%} of moments, "
-          f"of the ground truth of the seeds the camera can see in {summary['size_within_5_percent_of_visible']:.1%}")
+    print(f"  mean cluster size within 5 % of the ground truth in {_share(summary['size_within_5_percent'])} of "
+          f"moments, of the ground truth of the seeds the camera can see in "
+          f"{_share(summary['size_within_5_percent_of_visible'])}")
     print(f"  seeds hidden from the camera (under a robot's arm, in its fingers' grasp) in "
           f"{summary['moments_with_hidden_seeds']:.1%} of moments, {summary['hidden_seeds_per_moment']:.2f} a moment; "
           f"a seed more than half covered in {summary['moments_with_covered_seeds']:.1%}")
     print(f"  wrote {out}/timeseries_vision.csv, vision.json, vision.png")
+
+
+def _share(value: float) -> str:
+    return f"{value:.1%}" if value == value else "none (no moment with a seed on the floor)"

@@ -44,7 +44,7 @@ def handle(args) -> None:
     elif outcome.skipped and not outcome.ran and not outcome.failed:
         print(f"All {experiment.replications} replication(s) of this experiment are already in {args.out}; "
               f"nothing to run.")
-    print_summary(meta, args.out)
+    print_summary(meta, args.out, timed=outcome.ran > 0)
     if args.video and not (args.out / "video.mp4").exists():
         problem = next((w for w in meta.get("warnings", []) if w.startswith("no pictures")), "it was not made")
         raise UserError(f"The records are whole in {args.out}, but video.mp4 is not: {problem}")
@@ -60,7 +60,8 @@ def _print_if_any(out: Path) -> None:
     print_summary(meta, out)
 
 
-def print_summary(meta: dict, out: Path) -> None:
+def print_summary(meta: dict, out: Path, timed: bool = True) -> None:
+    """What the folder's ``run.json`` says; ``timed``: with the wall time, of replications run just now."""
     e = meta["experiment"]
     done = meta.get("replications_done", 0)
     if meta.get("status") == "interrupted":
@@ -82,7 +83,7 @@ def print_summary(meta: dict, out: Path) -> None:
     warnings = [w for w in meta["mujoco_warnings"] if w]
     print(f"  MuJoCo warnings: {warnings if warnings else 'none'}")
     wall = meta.get("wall_time_s") or 0.0
-    if wall > 0 and meta.get("status") == "finished":
+    if timed and wall > 0 and meta.get("status") == "finished":
         ran = sum(meta["replication_wall_time_s"])
         print(f"  {meta['sim_time_s']:g} simulated s in {wall:.1f} s of wall time "
               f"({meta['sim_time_s'] / wall:.1f}x real time); the replications took {ran:.1f} s in all")

@@ -131,6 +131,9 @@ class PFSMRun:
     def metadata(self, experiment: Experiment) -> dict:
         return {}
 
+    def files(self, experiment: Experiment) -> list[str]:
+        return ["timeseries.csv"] + ["mean_cluster_size.png"] * self.figure
+
     def keys(self, experiment: Experiment) -> list:
         return [None]
 
@@ -176,11 +179,9 @@ class PFSMRun:
     def assemble(self, folder: RunFolder, experiment: Experiment) -> Assembled:
         from experiments import plotting
 
-        files = ["timeseries.csv"]
         if self.figure:
             plotting.run_figure(folder, experiment)
-            files.append("mean_cluster_size.png")
-        return Assembled(self.summarise(folder, experiment), files)
+        return Assembled(self.summarise(folder, experiment))
 
     def summarise(self, folder: RunFolder, experiment: Experiment) -> dict:
         if not self.stored(folder, experiment).keys:

@@ -92,7 +92,8 @@ class Configuration:
                             f"choose another output folder or remove it")
 
     def whole(self, stored: list) -> bool:
-        """Whether the folder is finished and every file its ``run.json`` lists is as it was written."""
+        """Whether every task is stored, the folder finished, and every file it makes there and as its
+        ``run.json`` lists it."""
         if len(stored) != len(self.simulator.keys(self.experiment)) or not self.folder.exists():
             return False
         try:
@@ -100,7 +101,8 @@ class Configuration:
         except UserError:
             return False
         files = meta.get("files")
-        return meta.get("status") == "finished" and isinstance(files, dict) and not damaged(self.folder.path, files)
+        return (meta.get("status") == "finished" and isinstance(files, dict)
+                and set(self.simulator.files(self.experiment)) <= set(files) and not damaged(self.folder.path, files))
 
     def metadata(self, backend: str, jobs: int) -> dict:
         from experiments.runner.replication import replication_seeds
@@ -270,10 +272,11 @@ def _complete(plan: _Plan, backend: str, workers: int, outcome: Outcome, bar: Ru
         return
     assembled = simulator.assemble(folder, experiment)
     for warning in assembled.warnings:
-        bar.write(f"khepera: {warning}")
+        bar.write(f"khepera: {warning.rstrip('.')}.")
         outcome.warnings.append(warning)
     folder.remove_partials()
-    _write_status(plan, backend, workers, "finished", assembled.summary, assembled.files, assembled.warnings)
+    _write_status(plan, backend, workers, "finished", assembled.summary, simulator.files(experiment),
+                  assembled.warnings)
     plan.remaining = 0
 
 

@@ -26,11 +26,10 @@ class Stored:
 
 @dataclass(frozen=True)
 class Assembled:
-    """What ``Simulator.assemble`` made: the summary for ``run.json``, the folder-level files written (by
-    name, for its manifest) and warnings (pictures that could not be made, say)."""
+    """What ``Simulator.assemble`` made: the summary for ``run.json``, and warnings (pictures that could not
+    be made, say)."""
 
     summary: dict
-    files: list[str]
     warnings: list[str] = field(default_factory=list)
 
 
@@ -45,6 +44,9 @@ class Simulator(Protocol):
 
     def metadata(self, experiment: Experiment) -> dict:
         """More for ``run.json``, not compared (the controller's full parameters, say)."""
+
+    def files(self, experiment: Experiment) -> list[str]:
+        """The folder-level files ``assemble`` makes: a folder lacking one is not whole."""
 
     def keys(self, experiment: Experiment) -> list:
         """The tasks of an experiment: replication indices (3D), or one for all (PFSM)."""

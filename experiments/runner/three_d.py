@@ -51,6 +51,10 @@ class ThreeD:
             content["controller_parameters"] = dict(parameters)
         return content
 
+    def files(self, experiment: Experiment) -> list[str]:
+        return (list(TABLES) + ["mean_cluster_size.png"] * self.figure + list(PICTURES) * (self.pictures or self.video)
+                + ["video.mp4"] * self.video)
+
     def keys(self, experiment: Experiment) -> list[int]:
         return list(range(experiment.replications))
 
@@ -64,6 +68,7 @@ class ThreeD:
         return run_replication(task.experiment, task.key, progress=progress, threaded=threaded, texts=task.texts)
 
     def stored(self, folder: RunFolder, experiment: Experiment) -> Stored:
+        """The replications stored whole; a damaged one's marker is removed, so that it runs again."""
         keys, notes = [], []
         for index in folder.done_replications():
             if index >= experiment.replications:
@@ -73,11 +78,13 @@ class ThreeD:
                 marker = read_json(path / DONE_MARKER)
             except UserError:
                 notes.append(f"{path / DONE_MARKER} is damaged; replication {index} runs again")
+                (path / DONE_MARKER).unlink()  # not done: nothing reads it as done any more
                 continue
             _check_experiment(marker.get("experiment"), experiment, path)
             broken = damaged(path, marker.get("files", {}))
             if broken:
                 notes.append(f"{path / broken[0]} is damaged; replication {index} runs again")
+                (path / DONE_MARKER).unlink()
                 continue
             keys.append(index)
         return Stored(keys, notes)
@@ -98,17 +105,14 @@ class ThreeD:
         from experiments import pictures, plotting
 
         join_replications(folder, experiment)
-        files = list(TABLES)
         warnings = []
         if self.figure:
             plotting.run_figure(folder, experiment)
-            files.append("mean_cluster_size.png")
         if self.pictures or self.video:
-            written, problem = pictures.start_and_end(folder, video=self.video)
-            files += written
+            _, problem = pictures.start_and_end(folder, video=self.video)
             if problem:
                 warnings.append(problem)
-        return Assembled(summarise(folder, experiment), files, warnings)
+        return Assembled(summarise(folder, experiment), warnings)
 
     def summarise(self, folder: RunFolder, experiment: Experiment) -> dict:
         return summarise(folder, experiment)
