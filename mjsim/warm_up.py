@@ -63,6 +63,13 @@ def finish(process: subprocess.Popen | None) -> None:
         process.wait()
 
 
+def stop(process: subprocess.Popen | None) -> None:
+    """End a process from ``start`` now (the run was interrupted); numba writes each cache file whole."""
+    if process is not None and process.poll() is None:
+        process.kill()
+        process.wait()
+
+
 def compile_kernels() -> None:
     """Compile (or load from numba's cache) the kernels named in the module's docstring, with the argument
     types that ``mjsim.ir.IRSensors.read`` and ``mjsim.clusters.measure`` give them."""

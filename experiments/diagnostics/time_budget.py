@@ -14,6 +14,7 @@ from __future__ import annotations
 import collections
 import sys
 
+from controllers.clustering import SEARCHING
 from experiments.diagnostics.common import parse_experiment
 from experiments.experiment import Experiment
 from experiments.runner.replication import second_thread, replication_simulation
@@ -40,7 +41,7 @@ def time_budget(experiment: Experiment, index: int
         for i, controller in enumerate(sim.controllers):
             name = controller.behaviour
             time_in[name] += 1
-            if carrying_at_decision[i] is not None and (name == "searching" or
+            if carrying_at_decision[i] is not None and (name == SEARCHING or
                                                         len(controller.decisions) > decided[i]):
                 was = carrying_at_decision[i]
                 if controller.carrying != was:
@@ -52,7 +53,7 @@ def time_budget(experiment: Experiment, index: int
                 decided[i] = len(controller.decisions)
                 if controller.decisions[-1] == "seed":
                     carrying_at_decision[i] = controller.carrying
-            if name != "searching":
+            if name != SEARCHING:
                 doing[i] = name
     decisions = collections.Counter(d for controller in sim.controllers for d in controller.decisions)
     return time_in, decisions, outcomes

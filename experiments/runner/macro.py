@@ -124,6 +124,7 @@ class PFSMRun:
     model: PFSM
     figure: bool = True
     name: str = "pfsm"
+    per_core: bool = False
 
     def description(self, experiment: Experiment) -> dict:
         return {"model": describe(self.model)}
@@ -143,6 +144,9 @@ class PFSMRun:
 
     def cost(self, experiment: Experiment) -> float:
         return 0.0
+
+    def warm_up(self):
+        return None  # its kernel compiles in a second or so, at its first call
 
     def run(self, task: Task, progress: Callable[[float], None] | None, threaded, threads) -> Records:
         records = simulate_pfsm(task.experiment, self.model, threads)

@@ -10,8 +10,8 @@ from experiments.runner.simulator import Task
 
 
 class RunBar:
-    """One progress bar over one or several ``run`` calls: simulated seconds (of the 3D runs when there are
-    any, else of the PFSM runs) and, in its description, the runs done of all."""
+    """One progress bar over one or several ``run`` calls: simulated seconds (of the tasks that keep a core
+    busy, the 3D runs, when there are any, else of the others) and, in its description, the runs done of all."""
 
     def __init__(self, seconds: float, runs: int, counted: str = "3d", show: bool | None = None):
         self.counted = counted
@@ -38,6 +38,7 @@ class RunBar:
 
     @classmethod
     def for_tasks(cls, tasks: list[Task], show: bool | None = None, more_runs: int = 0) -> "RunBar":
-        counted = "3d" if any(t.simulator.name == "3d" for t in tasks) else "pfsm"
+        long = [t for t in tasks if t.simulator.per_core] or tasks
+        counted = long[0].simulator.name if long else ""
         return cls(sum(t.sim_seconds for t in tasks if t.simulator.name == counted), len(tasks) + more_runs,
                    counted, show)

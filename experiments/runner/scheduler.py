@@ -206,7 +206,7 @@ def run(configurations: list[Configuration], backend: str = "local", jobs: int |
         bar = RunBar.for_tasks(tasks, progress)
     for note in notes:
         bar.write(f"khepera: {note}.")
-    workers = backends.workers(backend, jobs, len([t for t in tasks if t.simulator.name == "3d"]) or 1)
+    workers = backends.workers(backend, jobs, len([t for t in tasks if t.simulator.per_core]) or 1)
     owner = {id(t): p for p in plans for t in p.pending}
 
     def finished(task: Task, result, error: str | None, reported: float) -> None:
@@ -235,11 +235,16 @@ def run(configurations: list[Configuration], backend: str = "local", jobs: int |
                 _start(plan, backend, workers)
         if tasks:
             here = backend == "local" or address is None  # the tasks run on this machine, with its numba cache
-            compiling = warm_up.start() if here and any(t.simulator.name == "3d" for t in tasks) else None
+            simulators = {t.simulator.name: t.simulator for t in tasks}.values()
+            compiling = [s.warm_up() for s in simulators] if here else []
             try:
                 backends.execute_all(backend, tasks, workers, address, bar.advance, finished)
-            finally:
-                warm_up.finish(compiling)
+            except BaseException:
+                for process in compiling:
+                    warm_up.stop(process)
+                raise
+            for process in compiling:
+                warm_up.finish(process)
     except KeyboardInterrupt:
         outcome.interrupted = True
     finally:

@@ -38,6 +38,7 @@ class Simulator(Protocol):
     result on any backend, so a simulator object travels to workers with its tasks (it must pickle)."""
 
     name: str  # the folder's kind, in its run.json: "3d", "pfsm"
+    per_core: bool  # its tasks each keep a core busy for long (3D); False: short ones (the PFSM)
 
     def description(self, experiment: Experiment) -> dict:
         """What a folder's records must match besides the simulator and the experiment (the PFSM's model)."""
@@ -56,6 +57,10 @@ class Simulator(Protocol):
 
     def cost(self, experiment: Experiment) -> float:
         """A rough relative cost of one task, to start the longest first."""
+
+    def warm_up(self):
+        """Start compiling, in the background, what its tasks will need (``mjsim.warm_up``); returns what
+        ``mjsim.warm_up.finish`` waits for, or None."""
 
     def run(self, task: "Task", progress: Callable[[float], None] | None, threaded, threads: int | None):
         """Run one task, calling ``progress(seconds)`` as simulated time passes; returns its result."""

@@ -34,6 +34,7 @@ class ThreeD:
     pictures: bool = True
     video: bool = False
     name: str = "3d"
+    per_core: bool = True
 
     def description(self, experiment: Experiment) -> dict:
         return {}
@@ -63,6 +64,11 @@ class ThreeD:
 
     def cost(self, experiment: Experiment) -> float:
         return experiment.duration * (2.0 + experiment.robots + experiment.seeds / 20)
+
+    def warm_up(self):
+        from mjsim import warm_up
+
+        return warm_up.start()
 
     def run(self, task: Task, progress: Callable[[float], None] | None, threaded, threads) -> Replication:
         return run_replication(task.experiment, task.key, progress=progress, threaded=threaded, texts=task.texts)
