@@ -307,7 +307,7 @@ class ClusteringController:
     def _avoid_obstacle(self, robot: Khepera):
         """Braitenberg 3c: each side's sensors speed up the wheel on their side, turning away."""
         p = self.p
-        weights_left = np.array([0.9, 0.8, 0.5, -0.5, -0.8, -0.9]) * p.avoid_gain
+        weights_left = [w * p.avoid_gain for w in (0.9, 0.8, 0.5, -0.5, -0.8, -0.9)]
         clear = 0
         for _ in range(p.steps(p.avoid_max_time)):
             s = np.array(robot.proximity()[FRONT]) / 1023.0
@@ -317,8 +317,9 @@ class ClusteringController:
                     return
             else:
                 clear = 0
-            # sensors on the left speed the left wheel up and the right one down: the robot turns right
-            turn = float(weights_left @ s)
+            # sensors on the left speed the left wheel up and the right one down: the robot turns right. A
+            # plain sum in order, not a BLAS dot product, whose kernel (and so its last bit) varies by CPU.
+            turn = sum(w * float(v) for w, v in zip(weights_left, s))
             if abs(turn) < 1.0 and s.max() > 0:  # head-on or faint: turn firmly, away from the side seen
                 turn = math.copysign(p.avoid_gain * 0.5, turn)
             self._drive(robot, p.avoid_speed * (1 - s.max()) + turn, p.avoid_speed * (1 - s.max()) - turn)

@@ -65,7 +65,7 @@ def configuration_3d(experiment: Experiment, out: Path, name: str = "", video: b
 
 def run_3d(experiment: Experiment, out: Path | str, jobs: int | None = None, video: bool = False,
            pictures: bool = True, progress: bool | None = None, backend: str = "local",
-           address: str | None = None) -> Run:
+           address: str | None = None, ship_code: bool = False) -> Run:
     """Run the replications of ``experiment`` not yet in ``out`` in 3D, and make the folder whole.
 
     Raises:
@@ -75,7 +75,7 @@ def run_3d(experiment: Experiment, out: Path | str, jobs: int | None = None, vid
     """
     experiment = checked(experiment)
     outcome = run([configuration_3d(experiment, Path(out), video=video, pictures=pictures)], backend=backend,
-                  jobs=jobs, address=address, progress=progress)
+                  jobs=jobs, address=address, progress=progress, ship_code=ship_code)
     return _ended(Run(RunFolder(out), outcome), experiment.replications)
 
 
@@ -100,7 +100,7 @@ def pfsm_configuration(experiment: Experiment, out: Path, sizes=None, calibratio
 
 def run_pfsm(experiment: Experiment, out: Path | str, calibration=None, source: str = "paper tables",
              sizes=None, jobs: int | None = None, progress: bool | None = None, backend: str = "local",
-             address: str | None = None) -> Run:
+             address: str | None = None, ship_code: bool = False) -> Run:
     """Run the PFSM of ``experiment`` into ``out`` (see ``pfsm_configuration``), unless it is there.
 
     Raises:
@@ -109,7 +109,8 @@ def run_pfsm(experiment: Experiment, out: Path | str, calibration=None, source: 
     """
     experiment = checked(experiment)
     configuration = pfsm_configuration(experiment, Path(out), sizes, calibration, source=source)
-    outcome = run([configuration], backend=backend, jobs=jobs, address=address, progress=progress)
+    outcome = run([configuration], backend=backend, jobs=jobs, address=address, progress=progress,
+                  ship_code=ship_code)
     return _ended(Run(RunFolder(out), outcome), 1)
 
 

@@ -121,9 +121,10 @@ class WallResponse:
         for offset in np.arange(-8.0, 12.01, 0.25):
             e = lobe.flat_wall_irradiance(d, offset)
             thresholds = np.linspace(0.2, 1.5, 131) * e.min()  # about E at the far end
-            # each threshold's least-squares scale over the unsaturated readings, then its error over all
+            # each threshold's least-squares scale over the unsaturated readings, then its error over all; plain
+            # sums in order, not BLAS dot products, whose kernel (and so their last bits) varies by CPU
             x = e[unsaturated][None, :] - thresholds[:, None]
-            scales = np.array([float(row @ target[unsaturated] / (row @ row)) for row in x])
+            scales = np.array([_dot(row, target[unsaturated]) / _dot(row, row) for row in x])
             predicted = np.clip(scales[:, None] * (e[None, :] - thresholds[:, None]), 0, MAX_COUNT)
             errors = np.where(scales > 0, np.sqrt(np.mean((predicted - target) ** 2, axis=1)), np.inf)
             i = int(np.argmin(errors))  # the first of equal errors, as a scan in order keeps it
@@ -138,6 +139,10 @@ class WallResponse:
             log_gains.append(math.log(gains[np.argmin(np.sum((predicted - best[keep, s]) ** 2, axis=1))]))
         return cls(scale=scale, threshold=threshold, offset_mm=float(offset),
                    gain_log_sd=float(np.std(log_gains)), rms_error=float(error))
+
+
+def _dot(a: np.ndarray, b: np.ndarray) -> float:
+    return sum(float(x) * float(y) for x, y in zip(a, b))
 
 
 @dataclass(frozen=True)

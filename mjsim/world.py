@@ -12,8 +12,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from controllers.api import ARM_UP
-from mjsim import assets, units
+from mjsim import assets
 
 WALL_HEIGHT = 0.08  # m; not given in the paper: above any seed held up by the gripper (a choice)
 WALL_CONTACT_BITS = 4  # contype and conaffinity of the walls: robot bodies and seeds collide, gripper pads do not
@@ -127,7 +126,44 @@ class World:
         return np.column_stack([xpos[:, 0], xpos[:, 1], heading])
 
 
-def _robot_spec() -> mujoco.MjSpec:
+@dataclass(frozen=True)
+class HomePose:
+    """The robot file's ``home`` keyframe (arm up, fingers open), by name: each joint's positions (the
+    free joint left out: the world places each robot) and each actuator's target and activation."""
+
+    qpos: dict[str, np.ndarray]
+    ctrl: dict[str, float]
+    act: dict[str, float]
+
+    @classmethod
+    def of(cls, robot: mujoco.MjModel) -> "HomePose":
+        key = robot.key("home")
+        qpos = {robot.joint(j).name: key.qpos[robot.jnt_qposadr[j]:robot.jnt_qposadr[j] + _joint_size(robot, j)]
+                for j in range(robot.njnt) if robot.jnt_type[j] != mujoco.mjtJoint.mjJNT_FREE}
+        ctrl = {robot.actuator(a).name: float(key.ctrl[a]) for a in range(robot.nu)}
+        act = {robot.actuator(a).name: float(key.act[robot.actuator_actadr[a]]) for a in range(robot.nu)
+               if robot.actuator_actadr[a] >= 0}
+        return cls(qpos, ctrl, act)
+
+    def put(self, model: mujoco.MjModel, data: mujoco.MjData, prefix: str) -> None:
+        """Pose the robot of ``prefix`` in a world's ``data``."""
+        for name, values in self.qpos.items():
+            adr = model.joint(prefix + name).qposadr[0]
+            data.qpos[adr:adr + len(values)] = values
+        for name, value in self.ctrl.items():
+            actuator = model.actuator(prefix + name).id
+            data.ctrl[actuator] = value
+            if name in self.act:
+                data.act[model.actuator_actadr[actuator]] = self.act[name]
+
+
+def _joint_size(model: mujoco.MjModel, joint: int) -> int:
+    return {mujoco.mjtJoint.mjJNT_FREE: 7, mujoco.mjtJoint.mjJNT_BALL: 4}.get(model.jnt_type[joint], 1)
+
+
+def _robot_spec() -> tuple[mujoco.MjSpec, HomePose]:
+    """The robot as the world attaches it, and its home pose (read from its keyframe, which is then left out:
+    a world has one start, not one keyframe per robot)."""
     spec = mujoco.MjSpec.from_file(str(assets.ROBOT_XML))
     # No rangefinder is computed by the physics. The IR sensors are cast by mjsim.ir (which skips the robot's
     # own parts and knows surfaces); the gripper's barrier is cast by mjsim.khepera when a controller reads
@@ -136,7 +172,10 @@ def _robot_spec() -> mujoco.MjSpec:
     for sensor in list(spec.sensors):
         if sensor.type == mujoco.mjtSensor.mjSENS_RANGEFINDER:
             spec.delete(sensor)
-    return spec
+    home = HomePose.of(spec.compile())
+    for key in list(spec.keys):
+        spec.delete(key)
+    return spec, home
 
 
 def _add_arena(spec: mujoco.MjSpec, side: float) -> None:
@@ -266,7 +305,7 @@ def check_layout(config: WorldConfig) -> None:
       WorldError: as ``build_world`` would, in the same sentence.
     """
     config.check()
-    robot_radius, seed_radius, _ = _model_sizes(_robot_spec(), mujoco.MjSpec.from_file(str(assets.SEED_XML)))
+    robot_radius, seed_radius, _ = _model_sizes(_robot_spec()[0], mujoco.MjSpec.from_file(str(assets.SEED_XML)))
     layout(config, np.random.default_rng(config.seed), robot_radius, seed_radius)
 
 
@@ -291,7 +330,7 @@ def build_world(config: WorldConfig, rng: np.random.Generator | None = None) -> 
     config.check()
     rng = np.random.default_rng(config.seed) if rng is None else rng
 
-    robot_spec = _robot_spec()
+    robot_spec, home = _robot_spec()
     seed_spec = mujoco.MjSpec.from_file(str(assets.SEED_XML))
     robot_radius, seed_radius, seed_half_height = _model_sizes(robot_spec, seed_spec)
 
@@ -337,7 +376,7 @@ def build_world(config: WorldConfig, rng: np.random.Generator | None = None) -> 
     model = spec.compile()
     data = mujoco.MjData(model)
     for prefix in prefixes:
-        _start_pose(model, data, prefix)
+        home.put(model, data, prefix)  # as a Khepera starts an experiment
     mujoco.mj_forward(model, data)
 
     robot_body_ids = np.array([model.body(p + "khepera").id for p in prefixes], dtype=int)
@@ -349,18 +388,6 @@ def build_world(config: WorldConfig, rng: np.random.Generator | None = None) -> 
                  seed_geom_ids=seed_geom_ids, geom_surface=geom_surface,
                  geom_robot=geom_robot, seed_radius=seed_radius, seed_height=2 * seed_half_height,
                  robot_radius=robot_radius)
-
-
-def _start_pose(model: mujoco.MjModel, data: mujoco.MjData, prefix: str) -> None:
-    """Arm up and fingers open, as a Khepera starts an experiment (the MJCF's zero pose is arm down)."""
-    data.qpos[model.joint(prefix + "arm_lift").qposadr[0]] = units.arm_position_to_angle(ARM_UP)
-    for finger in ("left_finger", "right_finger"):
-        joint = model.joint(prefix + finger)
-        data.qpos[joint.qposadr[0]] = joint.range[1]
-    arm = model.actuator(prefix + "arm_lift")
-    data.ctrl[arm.id] = data.qpos[model.joint(prefix + "arm_lift").qposadr[0]]
-    if model.actuator_actadr[arm.id] >= 0:  # a filtered actuator starts at its target too
-        data.act[model.actuator_actadr[arm.id]] = data.ctrl[arm.id]
 
 
 def _classify_geoms(model: mujoco.MjModel, robot_body_ids: np.ndarray, seed_body_ids: set[int]):

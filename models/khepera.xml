@@ -8,6 +8,11 @@
 
   <option integrator="implicitfast" cone="elliptic" impratio="100"/>
 
+  <custom>
+    <!-- The model's version (models/CHANGELOG.md); runs record it. -->
+    <text name="model_version" data="0.1.6"/>
+  </custom>
+
   <default>
     <default class="khepera">
       <joint damping="1e-5" armature="1e-7"/>
@@ -152,6 +157,14 @@
     <position name="left_finger" class="finger_servo" joint="left_finger"/>
     <position name="right_finger" class="finger_servo" joint="right_finger"/>
   </actuator>
+
+  <!-- How a Khepera starts an experiment: arm up (position 180: (255 - 180) x 0.784 degrees), fingers open.
+       The arm's and the fingers' servos are filtered, so their activations (act) start at their targets
+       (ctrl) too: with act at 0 the filter would pull the fingers shut for the first tenths of a second. -->
+  <keyframe>
+    <key name="home" qpos="0 0 0 1 0 0 0  0 0  1.0262536002  0.025 0.025" ctrl="0 0 1.0262536002 0.025 0.025"
+      act="1.0262536002 0.025 0.025"/>
+  </keyframe>
 
   <sensor>
     <jointpos name="left_wheel_angle" joint="left_wheel"/>

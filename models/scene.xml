@@ -18,9 +18,10 @@
     <default class="arena_wall">
       <geom type="box" rgba="0.92 0.92 0.90 1" contype="4" conaffinity="4"/>
     </default>
+    <!-- The seed of seed.xml (tests/test_models.py holds the two alike). -->
     <default class="scene_seed">
       <geom type="cylinder" size="0.008 0.0125" mass="0.003" rgba="0.82 0.62 0.36 1" contype="1" conaffinity="5"
-        friction="0.5 0.005 0.0001" priority="1" solref="0.01 1" solimp="0.95 0.99 0.001"/>
+        condim="6" friction="0.3 0.005 0.00025" priority="1" solref="0.01 1" solimp="0.95 0.99 0.001"/>
     </default>
   </default>
 
@@ -33,10 +34,11 @@
   <worldbody>
     <light pos="0 0 1.5" dir="0 0 -1" directional="true"/>
     <geom name="floor" size="0 0 0.05" type="plane" material="floor"/>
-    <geom name="wall_north" class="arena_wall" size="0.41 0.01 0.04" pos="0 0.41 0.04"/>
-    <geom name="wall_south" class="arena_wall" size="0.41 0.01 0.04" pos="0 -0.41 0.04"/>
-    <geom name="wall_east" class="arena_wall" size="0.01 0.41 0.04" pos="0.41 0 0.04"/>
-    <geom name="wall_west" class="arena_wall" size="0.01 0.41 0.04" pos="-0.41 0 0.04"/>
+    <!-- The walls of the worlds mjsim builds (tests/test_models.py holds them alike): 1 cm thick, 8 cm high. -->
+    <geom name="wall_north" class="arena_wall" size="0.41 0.005 0.04" pos="0 0.405 0.04"/>
+    <geom name="wall_south" class="arena_wall" size="0.41 0.005 0.04" pos="0 -0.405 0.04"/>
+    <geom name="wall_east" class="arena_wall" size="0.005 0.41 0.04" pos="0.405 0 0.04"/>
+    <geom name="wall_west" class="arena_wall" size="0.005 0.41 0.04" pos="-0.405 0 0.04"/>
     <body name="seed_0" pos="0.12 0.0 0">
       <freejoint/>
       <geom class="scene_seed" pos="0 0 0.0125"/>

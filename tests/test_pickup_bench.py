@@ -23,11 +23,12 @@ def test_the_bench_refuses_bad_input(capsys):
 
 
 def test_backing_off_before_lowering_the_fingers_spares_the_neighbours():
-    """Four of the bench's layouts (``--seed 0``, trials 5, 11, 17, 18) in which lowering the open fingers
-    after backing off only 15 mm knocks a neighbour of the seed over; backed off as by default, none."""
+    """Four of the bench's layouts (``--seed 0``, trials 5, 11, 13, 25; with model 0.1.5, 5, 11, 17 and 18) in
+    which lowering the open fingers after backing off only 15 mm knocks a neighbour of the seed over; backed
+    off as by default, none (of the first 40 layouts, 8 such, and none the other way round)."""
     default = ClusteringParameters()
     short = dataclasses.replace(default, pickup_back_mm=15.0, pickup_forward_limit_mm=35.0)
-    streams = np.random.SeedSequence(0).spawn(19)
-    for trial in (5, 11, 17, 18):
+    streams = np.random.SeedSequence(0).spawn(26)
+    for trial in (5, 11, 13, 25):
         assert pickup_trial(short, np.random.default_rng(streams[trial])).lying > 0
         assert pickup_trial(default, np.random.default_rng(streams[trial])).lying == 0

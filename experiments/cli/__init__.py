@@ -83,9 +83,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="khepera", description=(
         "A MuJoCo Khepera I with its Gripper turret, and Martinoli and Mondada's seed-clustering "
         "experiment re-run in 3D contact dynamics and in the paper's probabilistic model (PFSM)."))
+    parser.add_argument("--version", action="version", version=version_text())
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser,
-                                     metavar="{run,pfsm,reproduce,render,measure,calibrate}")
-    from experiments.cli import calibrate, measure, pfsm, render, reproduce, run
+                                     metavar="{run,pfsm,reproduce,render,measure,calibrate,export,view}")
+    from experiments.cli import calibrate, export, measure, pfsm, render, reproduce, run
 
     run.add_parser(commands)
     pfsm.add_parser(commands)
@@ -93,7 +94,20 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_parser(commands)
     measure.add_parser(commands)
     calibrate.add_parser(commands, _Parser)
+    export.add_parser(commands)
     return parser
+
+
+def version_text() -> str:
+    from importlib import metadata
+
+    from mjsim.assets import model_version
+
+    try:
+        package = metadata.version("khepera-mujoco")
+    except metadata.PackageNotFoundError:
+        package = "not installed"
+    return f"khepera {package} (Khepera model {model_version()})"
 
 
 def add_experiment_options(parser, out: str) -> None:
@@ -118,6 +132,9 @@ def add_runner_options(parser) -> None:
                         help="local processes (default) or a Ray cluster")
     parser.add_argument("--address", default=None,
                         help="with --backend ray: the address of a running Ray cluster (default: start one here)")
+    parser.add_argument("--ship-code", action="store_true", dest="ship_code",
+                        help="with --backend ray: send this checkout to the cluster's workers (Ray's runtime "
+                             "environment), for workers that do not have the package installed")
 
 
 def add_controller_options(parser) -> None:

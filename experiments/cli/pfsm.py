@@ -62,7 +62,7 @@ def handle(args) -> None:
         write_json(args.out / "calibration.json", calibration.to_dict())
         print_calibration(calibration, args.out / "calibration.json")
     done = run_pfsm(experiment, args.out, calibration, where, sizes, backend=args.backend, jobs=args.jobs,
-                    address=args.address)
+                    address=args.address, ship_code=args.ship_code)
     print_summary(done.metadata, args.out, already=bool(done.outcome.skipped and not done.outcome.ran))
 
 

@@ -34,7 +34,7 @@ def handle(args) -> None:
     from experiments.reproduction.reproduce import reproduce
 
     done = reproduce(args.figures, args.out, replications=args.replications, duration=args.duration,
-                     backend=args.backend, jobs=args.jobs, address=args.address,
+                     backend=args.backend, jobs=args.jobs, address=args.address, ship_code=args.ship_code,
                      command="khepera " + " ".join(shlex.quote(a) for a in sys.argv[1:]))
     print(f"Reproduced {', '.join(dict.fromkeys(args.figures))} in {done.seconds / 60:.1f} minutes: wrote "
           f"{done.report}, " + ", ".join(done.files))

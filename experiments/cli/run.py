@@ -32,7 +32,7 @@ def handle(args) -> None:
     experiment = experiment_from_args(args, cluster_distance=args.cluster_distance)
     try:
         done = run_3d(experiment, args.out, jobs=args.jobs, video=args.video, backend=args.backend,
-                      address=args.address)
+                      address=args.address, ship_code=args.ship_code)
     except KeyboardInterrupt:
         _print_if_any(args.out)
         raise

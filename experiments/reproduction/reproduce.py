@@ -33,7 +33,7 @@ class Reproduction:
 
 def reproduce(figures: list[str], out: Path, replications: int | None = None, duration: float | None = None,
               backend: str = "local", jobs: int | None = None, address: str | None = None,
-              progress: bool | None = None, command: str = "khepera reproduce") -> Reproduction:
+              progress: bool | None = None, command: str = "khepera reproduce", ship_code: bool = False) -> Reproduction:
     """Run what is missing, then write the figures and the report.
 
     Raises:
@@ -74,7 +74,7 @@ def reproduce(figures: list[str], out: Path, replications: int | None = None, du
     bar = runner.RunBar.for_tasks(runner.pending_tasks(first), progress, more_runs=len(calibrated_names))
     failures: list[str] = []
     try:
-        outcome = runner.run(first, backend=backend, jobs=jobs, address=address, bar=bar)
+        outcome = runner.run(first, backend=backend, jobs=jobs, address=address, bar=bar, ship_code=ship_code)
         failures += outcome.failed
         if outcome.interrupted:
             raise KeyboardInterrupt
@@ -91,7 +91,7 @@ def reproduce(figures: list[str], out: Path, replications: int | None = None, du
         if calibration is not None:
             write_json(out / "calibration.json", calibration.to_dict())
             second = [pfsm("pfsm-calibrated", n, calibration) for n in calibrated_names]
-            outcome = runner.run(second, backend=backend, jobs=jobs, address=address, bar=bar)
+            outcome = runner.run(second, backend=backend, jobs=jobs, address=address, bar=bar, ship_code=ship_code)
             failures += outcome.failed
             if outcome.interrupted:
                 raise KeyboardInterrupt

@@ -12,6 +12,7 @@ import multiprocessing
 import os
 import time
 import traceback
+from pathlib import Path
 
 from experiments.errors import UserError
 
@@ -26,9 +27,10 @@ def workers(backend: str, jobs: int | None, tasks: int) -> int:
     return max(1, min(tasks, jobs or os.cpu_count() or 1))
 
 
-def execute_all(backend: str, tasks, jobs: int, address: str | None, advance, finished) -> None:
+def execute_all(backend: str, tasks, jobs: int, address: str | None, advance, finished,
+                ship_code: bool = False) -> None:
     if backend == "ray":
-        _ray(tasks, address, jobs, advance, finished)
+        _ray(tasks, address, jobs, advance, finished, ship_code)
     elif jobs == 1:
         _in_process(tasks, advance, finished)
     else:
@@ -152,15 +154,37 @@ def _processes(tasks, jobs: int, advance, finished) -> None:
         pool.join()
 
 
-def _ray(tasks, address: str | None, jobs: int, advance, finished) -> None:
+def checkout() -> Path:
+    """The checkout this package runs from, which ``ship_code`` sends to a Ray cluster's workers.
+
+    Raises:
+      UserError: where the package is installed from a wheel (install it on the workers instead).
+    """
+    root = Path(__file__).resolve().parents[2]
+    if not ((root / "pyproject.toml").is_file() and (root / "models" / "khepera.xml").is_file()):
+        raise UserError("--ship-code sends a checkout to the workers, and this package is installed, not run from "
+                        "one: install the same wheel on the workers instead")
+    return root
+
+
+#: What ``ship_code`` leaves out of the checkout it sends: the venv, run folders, git, the committed report.
+SHIP_EXCLUDES = [".venv/", ".git/", "out/", "dist/", "build/", "experiments/paper/report/", "**/__pycache__/",
+                 "*.mp4", "*.egg-info/", ".pytest_cache/"]
+
+
+def _ray(tasks, address: str | None, jobs: int, advance, finished, ship_code: bool = False) -> None:
+    """The tasks on a Ray cluster (``address``; None: one started here). The workers need this package: on
+    their machines already (the same wheel), or, with ``ship_code``, this checkout sent to them through Ray's
+    runtime environment (its ``working_dir``; the packages it depends on must be installed there)."""
     try:
         import ray
     except ImportError:
         raise UserError("The Ray backend needs Ray: pip install 'khepera-mujoco[ray]'")
     started_here = not ray.is_initialized()
+    runtime_env = {"working_dir": str(checkout()), "excludes": SHIP_EXCLUDES} if ship_code else None
     if started_here:
         try:
-            ray.init(address=address, include_dashboard=False, log_to_driver=False,
+            ray.init(address=address, include_dashboard=False, log_to_driver=False, runtime_env=runtime_env,
                      logging_level="ERROR", **({"num_cpus": jobs} if jobs and address is None else {}))
         except (ConnectionError, RuntimeError, ValueError) as error:
             raise UserError(f"Could not reach a Ray cluster at {address}: {error}" if address

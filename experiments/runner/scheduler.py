@@ -33,7 +33,8 @@ from experiments.records import RunFolder, as_json, damaged, digests, write_json
 from experiments.runner.progress import RunBar
 from experiments.runner.simulator import Simulator, Task
 
-PACKAGES = ("mujoco", "numpy", "numba", "trimesh", "opencv-python-headless", "imageio", "matplotlib", "tqdm", "ray")
+PACKAGES = ("khepera-mujoco", "mujoco", "numpy", "numba", "trimesh", "opencv-python-headless", "imageio", "matplotlib",
+            "tqdm", "ray")
 
 
 @dataclass
@@ -119,7 +120,10 @@ class Configuration:
 
 
 def versions() -> dict:
-    found = {"python": platform.python_version()}
+    """The versions a run rests on: Python, this package and its robot model, and the packages it uses."""
+    from mjsim.assets import model_version
+
+    found = {"python": platform.python_version(), "khepera_model": model_version()}
     for name in PACKAGES:
         try:
             found[name] = package_metadata.version(name)
@@ -178,12 +182,14 @@ def _plan(configuration: Configuration, notes: list[str]) -> _Plan:
 
 
 def run(configurations: list[Configuration], backend: str = "local", jobs: int | None = None,
-        address: str | None = None, progress: bool | None = None, bar: RunBar | None = None) -> Outcome:
+        address: str | None = None, progress: bool | None = None, bar: RunBar | None = None,
+        ship_code: bool = False) -> Outcome:
     """Run every configuration's missing tasks and make its folder whole; see the module's docstring.
 
     Args:
       backend: "local" (processes, ``jobs`` at once, default one per core) or "ray" (``address`` of a
-        cluster, or a local Ray started for the run).
+        cluster, or a local Ray started for the run; ``ship_code``: send this checkout to its workers,
+        ``backends.checkout``).
       progress: show the progress bar (default: when stderr is a terminal); ``bar``: use this one.
 
     Raises:
@@ -196,6 +202,8 @@ def run(configurations: list[Configuration], backend: str = "local", jobs: int |
         raise UserError(f"Unknown backend '{backend}'; choose one of {', '.join(backends.BACKENDS)}")
     if jobs is not None and (isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1):
         raise UserError(f"--jobs must be at least 1, not {jobs}")
+    if ship_code and backend != "ray":
+        raise UserError("--ship-code sends the code to a Ray cluster's workers; give it with --backend ray")
     started = time.perf_counter()
     notes: list[str] = []
     plans = [_plan(c, notes) for c in configurations]
@@ -238,7 +246,7 @@ def run(configurations: list[Configuration], backend: str = "local", jobs: int |
             simulators = {t.simulator.name: t.simulator for t in tasks}.values()
             compiling = [s.warm_up() for s in simulators] if here else []
             try:
-                backends.execute_all(backend, tasks, workers, address, bar.advance, finished)
+                backends.execute_all(backend, tasks, workers, address, bar.advance, finished, ship_code)
             except BaseException:
                 for process in compiling:
                     warm_up.stop(process)
