@@ -1,8 +1,8 @@
 """The runner's loop with a trivial controller of one's own against the same loop with the paper's, each
 beside the physics of its own trajectory, in one run (the machine is shared and noisy).
 
-A user's controller is named by the experiment (here this file's ``Wander``: straight ahead, on the spot
-away from what the front sensors see) and reports neither behaviours nor decisions, so the records follow
+A user's controller is named by the experiment (here ``realtime.py``'s ``Wander``: straight ahead, on the
+spot away from what the front sensors see) and reports neither behaviours nor decisions, so the records follow
 its seeds from the world alone (``experiments.runner.replication.PickupLog``); the paper's reports both.
 Each runs replication 0 of the setting, as ``khepera run`` does, paused every 2 simulated seconds to
 replay that turn with physics alone (``run_vs_physics.run_in_turns``), the two in turns, ``--rounds``
@@ -18,17 +18,6 @@ from pathlib import Path
 from run_vs_physics import THREADS, parse, run_full, run_in_turns, setting, setting_parser
 
 
-class Wander:
-    """Straight ahead at 10 units; on the spot away from anything the front sensors see."""
-
-    def step(self, robot, time):
-        p = robot.proximity()
-        if max(p[:6]) > 300:
-            robot.set_speed(-5, 5) if sum(p[3:6]) > sum(p[0:3]) else robot.set_speed(5, -5)
-        else:
-            robot.set_speed(10, 10)
-
-
 def main():
     parser = setting_parser(__doc__.splitlines()[0], 60.0)
     parser.add_argument("--rounds", type=int, default=3, help="turns of each, one after the other")
@@ -37,7 +26,7 @@ def main():
     args = parse(parser)
     threaded = THREADS[args.threads]
     controllers = {"paper's clustering controller": {},
-                   "a trivial controller of one's own": {"class": f"{Path(__file__).resolve()}:Wander"}}
+                   "a trivial controller of one's own": {"class": f"{Path(__file__).resolve().parent}/realtime.py:Wander"}}
     experiments = {name: setting(args, duration=args.seconds, controller=table).validated()
                    for name, table in controllers.items()}
     for experiment in experiments.values():

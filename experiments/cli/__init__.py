@@ -50,22 +50,20 @@ def number_range(text: str) -> np.ndarray:
 
 
 def positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is not a whole number")
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{value} must be at least 1")
-    return value
+    return _whole(text, 1, "must be at least 1")
 
 
 def non_negative_int(text: str) -> int:
+    return _whole(text, 0, "must be 0 or more")
+
+
+def _whole(text: str, minimum: int, otherwise: str) -> int:
     try:
         value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"'{text}' is not a whole number")
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{value} must be 0 or more")
+    if value < minimum:
+        raise argparse.ArgumentTypeError(f"{value} {otherwise}")
     return value
 
 

@@ -58,24 +58,34 @@ def write_csv(path: Path, target: str, distances, headings, result: np.ndarray) 
                                      f"{result[i, j, k, 1]:.2f}"])
 
 
-def plot_response(path: Path, target: str, distances, result: np.ndarray) -> None:
+def _sensor_panels(draw, ylabel: str):
+    """A figure of 8 panels, one per sensor, each drawn by ``draw(ax, sensor)`` over readings 0 to 1023."""
     plt = plotting.pyplot()
-    measured_d, measured_best, _ = read_wall_table()
-    median = np.median(measured_best, axis=1)
     fig, axes = plt.subplots(2, 4, figsize=(14, 6.5), sharex=True, sharey=True)
-    best = result[..., 0].max(axis=1)  # best over headings, (distances, 8)
     for k, ax in enumerate(axes.ravel()):
-        ax.plot(distances, best[:, k], "o-", ms=3, color="C0", label=f"simulated ({target})")
-        ax.plot(measured_d, measured_best[:, k], "s--", ms=3, color="C3", label="real sensor, wall")
-        ax.plot(measured_d, median, ":", color="k", label="real median, wall")
-        ax.set_title(f"sensor {k}")
+        draw(ax, k)
         ax.set_ylim(-20, 1060)
         ax.grid(alpha=0.3)
     for ax in axes[1]:
         ax.set_xlabel("distance from the body (mm)")
     for ax in axes[:, 0]:
-        ax.set_ylabel("reading (best over headings)")
+        ax.set_ylabel(ylabel)
     axes[0, 0].legend(fontsize=7, loc="upper right")
+    return plt, fig
+
+
+def plot_response(path: Path, target: str, distances, result: np.ndarray) -> None:
+    measured_d, measured_best, _ = read_wall_table()
+    median = np.median(measured_best, axis=1)
+    best = result[..., 0].max(axis=1)  # best over headings, (distances, 8)
+
+    def draw(ax, k):
+        ax.plot(distances, best[:, k], "o-", ms=3, color="C0", label=f"simulated ({target})")
+        ax.plot(measured_d, measured_best[:, k], "s--", ms=3, color="C3", label="real sensor, wall")
+        ax.plot(measured_d, median, ":", color="k", label="real median, wall")
+        ax.set_title(f"sensor {k}")
+
+    plt, fig = _sensor_panels(draw, "reading (best over headings)")
     fig.suptitle(f"IR response against distance: {target} (simulated) and a wall (real Khepera)")
     fig.tight_layout()
     plotting.save(fig, path, dpi=110)
@@ -316,21 +326,14 @@ def fit(data: Path, out: Path, progress: bool = False) -> dict:
 
 
 def _plot_fit(path: Path, readings: Readings, result: IRFit) -> None:
-    plt = plotting.pyplot()
-    fig, axes = plt.subplots(2, 4, figsize=(14, 6.5), sharex=True, sharey=True)
-    for k, ax in enumerate(axes.ravel()):
+    def draw(ax, k):
         mine = readings.sensor == k
         ax.scatter(readings.distance_mm[mine], readings.reading[mine], s=8, color="C3", label="data")
         ax.scatter(readings.distance_mm[mine], result.predicted[mine], s=8, marker="x", color="C0", label="fit")
         gain = f"gain {result.gains[k]:.2f}" if k in result.fitted else "too few readings to fit, gain 1"
         ax.set_title(f"sensor {k}: {gain}, RMS {result.rms_by_sensor[k]:.1f}", fontsize=9)
-        ax.set_ylim(-20, 1060)
-        ax.grid(alpha=0.3)
-    for ax in axes[1]:
-        ax.set_xlabel("distance from the body (mm)")
-    for ax in axes[:, 0]:
-        ax.set_ylabel("reading (counts)")
-    axes[0, 0].legend(fontsize=7, loc="upper right")
+
+    plt, fig = _sensor_panels(draw, "reading (counts)")
     p, r = result.model.parameters, result.model.response
     fig.suptitle(f"IR model fitted to {len(readings.reading)} readings: lobe {p.lobe_sigma_deg:.1f} deg, offset "
                  f"{r.offset_mm:.2f} mm, RMS {result.rms_error:.1f} counts (every heading shown)")
