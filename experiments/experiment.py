@@ -164,7 +164,9 @@ class Experiment:
             _positive(getattr(self, name), name)
         if self.duration < 1:
             raise ExperimentError(f"'duration' must be at least 1 s, not {self.duration!r}.")
-        _whole_ticks(self.record_every, "record_every")
+        if not _whole_ticks(self.record_every):
+            raise ExperimentError(f"'record_every' must be a whole number of {SENSING_PERIOD * 1000:g} ms ticks, "
+                                  f"not {self.record_every!r} s.")
         if self.timestep < SMALLEST_TIMESTEP:
             raise ExperimentError(f"'timestep' must be at least {SMALLEST_TIMESTEP:g} s "
                                   f"({round(SENSING_PERIOD / SMALLEST_TIMESTEP)} physics steps a "
@@ -210,8 +212,7 @@ class Experiment:
         controller = loading.build_controller(cls, self.controller_arguments, np.random.default_rng(0),
                                               self.controller_class)
         period = getattr(controller, "control_period", SENSING_PERIOD)
-        ticks = period / SENSING_PERIOD if _number(period) else float("nan")
-        if not (math.isfinite(ticks) and ticks >= 1 - 1e-9 and abs(ticks - round(ticks)) <= 1e-6):
+        if not _whole_ticks(period):
             raise loading.LoadError(f"The controller '{self.controller_class}' has a control_period of {period!r} s, "
                                     f"not a whole number of {SENSING_PERIOD * 1000:g} ms ticks")
         if self.measure is not None:
@@ -302,11 +303,10 @@ def _absolute(path, name: str, base: Path | None) -> str:
     return str((path if path.is_absolute() else (base or Path.cwd()) / path).resolve())
 
 
-def _whole_ticks(seconds, name: str) -> None:
-    ticks = seconds / SENSING_PERIOD if isinstance(seconds, (int, float)) else float("nan")
-    if not math.isfinite(ticks) or abs(ticks - round(ticks)) > 1e-6 or round(ticks) < 1:
-        raise ExperimentError(f"'{name}' must be a whole number of {SENSING_PERIOD * 1000:g} ms ticks, "
-                              f"not {seconds!r} s.")
+def _whole_ticks(seconds) -> bool:
+    """Whether ``seconds`` is a whole number of sensing ticks, one at least."""
+    ticks = seconds / SENSING_PERIOD if _number(seconds) else float("nan")
+    return math.isfinite(ticks) and abs(ticks - round(ticks)) <= 1e-6 and round(ticks) >= 1
 
 
 def _number(value) -> bool:

@@ -10,6 +10,7 @@ are recorded every second; the frames between them are interpolated (``mjsim.ren
 
 from __future__ import annotations
 
+import functools
 import math
 import sys
 from dataclasses import dataclass
@@ -64,22 +65,17 @@ class Activities:
             return cls(tuple((name, PALETTE[i % len(PALETTE)], (name,)) for i, name in enumerate(names)))
         return cls((("not carrying", NOT_CARRYING_COLOUR, ()), ("carrying", CARRYING_COLOUR, ())))
 
+    @functools.cached_property
+    def _carrying(self) -> int | None:
+        """The entry of the world's truth "carrying" (no behaviour of its own), if there is one."""
+        return next((i for i, (name, _, b) in enumerate(self.entries) if name == "carrying" and not b), None)
+
     def index(self, behaviour: str | None, carrying: bool) -> int:
         """The entry a robot doing ``behaviour`` (None: not reported), carrying or not, is shown as."""
-        shown_carrying = next((i for i, (name, _, b) in enumerate(self.entries) if name == "carrying" and not b),
-                              None)
         for i, (name, _, behaviours) in enumerate(self.entries):
             if behaviour in behaviours:
-                return shown_carrying if carrying and name in self.carried_over else i
-        return shown_carrying if carrying and shown_carrying is not None else 0
-
-
-ACTIVITIES = Activities(PAPER_ACTIVITIES, SHOWN_CARRYING_IN)
-
-
-def activity(behaviour_name: str | None, carrying: bool) -> int:
-    """The index in ``PAPER_ACTIVITIES`` of what a robot of the paper's controller is shown doing."""
-    return ACTIVITIES.index(behaviour_name, carrying)
+                return self._carrying if carrying and name in self.carried_over else i
+        return self._carrying if carrying and self._carrying is not None else 0
 
 
 class RenderingFailed(UserError):
@@ -138,7 +134,7 @@ class RunRecord:
     def mean_size(self, t: float) -> float:
         return float(self.mean_cluster_size[last_at(self.series_times, t)])
 
-    @property
+    @functools.cached_property
     def legend(self) -> Activities:
         return Activities.of(self.poses.names)
 

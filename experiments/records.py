@@ -58,6 +58,10 @@ _KINDS = {"replication": "count", "time_s": "time", "mean_cluster_size": "size",
           "seeds_on_floor": "count", "robot_seconds": "amount"}
 
 
+class DamagedFile(UserError):
+    """A file of a run that cannot be read as what it should be; the message names it."""
+
+
 # Writing ------------------------------------------------------------------------------------------------
 @contextlib.contextmanager
 def atomic(path: Path):
@@ -135,7 +139,7 @@ def damaged(folder: Path, files: dict[str, str]) -> list[str]:
 
 
 # Reading ------------------------------------------------------------------------------------------------
-def read_json(path: Path, what: str = "") -> dict:
+def read_json(path: Path) -> dict:
     """A JSON file holding a table (dict).
 
     Raises:
@@ -146,9 +150,9 @@ def read_json(path: Path, what: str = "") -> dict:
     except FileNotFoundError:
         raise UserError(f"There is no {path}")
     except (json.JSONDecodeError, UnicodeDecodeError):
-        raise UserError(f"{path} is damaged: it is not valid JSON{what}")
+        raise DamagedFile(f"{path} is damaged: it is not valid JSON")
     if not isinstance(content, dict):
-        raise UserError(f"{path} is damaged: it holds no table of keys{what}")
+        raise DamagedFile(f"{path} is damaged: it holds no table of keys")
     return content
 
 
@@ -164,13 +168,13 @@ def read_csv(path: Path) -> tuple[list[str], list[list[str]]]:
     except FileNotFoundError:
         raise UserError(f"There is no {path}")
     except (UnicodeDecodeError, csv.Error) as error:
-        raise UserError(f"{path} is damaged: it is not CSV text ({error})")
+        raise DamagedFile(f"{path} is damaged: it is not CSV text ({error})")
     if not rows or not rows[0]:
-        raise UserError(f"{path} is damaged: it is empty")
+        raise DamagedFile(f"{path} is damaged: it is empty")
     header = rows[0]
     for number, row in enumerate(rows[1:], start=2):
         if len(row) != len(header):
-            raise UserError(f"{path} is damaged: line {number} has {len(row)} cells, not {len(header)}")
+            raise DamagedFile(f"{path} is damaged: line {number} has {len(row)} cells, not {len(header)}")
     return header, rows[1:]
 
 
@@ -192,17 +196,17 @@ def read_table(path: Path, columns: list[str]) -> dict[str, np.ndarray]:
         if kind == "outcome":
             bad = next((c for c in cells if c not in OUTCOMES), None)
             if bad is not None:
-                raise UserError(f"{path} is damaged: '{bad}' in its column {column} is none of {', '.join(OUTCOMES)}")
+                raise DamagedFile(f"{path} is damaged: '{bad}' in its column {column} is none of {', '.join(OUTCOMES)}")
             table[column] = np.array(cells, dtype=str)
             continue
         try:
             values = np.array([float(c) if c != "" else math.nan for c in cells], dtype=float)
         except ValueError:
             bad = next(c for c in cells if not _is_number(c))
-            raise UserError(f"{path} is damaged: '{bad}' in its column {column} is not a number")
+            raise DamagedFile(f"{path} is damaged: '{bad}' in its column {column} is not a number")
         problem = _check(values, kind)
         if problem:
-            raise UserError(f"{path} is damaged: its column {column} holds {problem}")
+            raise DamagedFile(f"{path} is damaged: its column {column} holds {problem}")
         table[column] = values
     return table
 
@@ -286,22 +290,21 @@ class RunFolder:
 
 
 def join_tables(parts: list[Path], out: Path) -> None:
-    """Write ``out`` as the CSV files ``parts`` (each checked whole, with one header) one after another; with
-    no parts, there is no ``out``."""
+    """Write ``out`` as the CSV files ``parts`` one after another, the header once; with no parts, there is no
+    ``out``. The parts are the stored tasks' files, whose markers vouch for them whole."""
     if not parts:
         Path(out).unlink(missing_ok=True)
         return
     header = None
     with atomic(out) as tmp, open(tmp, "w", newline="") as f:
         for part in parts:
-            first, rows = read_csv(part)
-            if header is None:
-                header = first
-                f.write(",".join(header) + "\n")
-            elif first != header:
-                raise UserError(f"{part} has other columns than {parts[0]}")
             with open(part) as source:
-                next(source)
+                first = next(source, "")
+                if header is None:
+                    header = first
+                    f.write(header)
+                elif first != header:
+                    raise DamagedFile(f"{part} has other columns than {parts[0]}")
                 f.writelines(source)
 
 
@@ -376,23 +379,23 @@ def read_poses(path: Path, robots: int | None = None, nq: int | None = None) -> 
         with np.load(path, allow_pickle=False) as poses:
             missing = [name for name in POSE_ARRAYS if name not in poses]
             if missing:
-                raise UserError(f"{path} is damaged: it holds no {missing[0]}")
+                raise DamagedFile(f"{path} is damaged: it holds no {missing[0]}")
             arrays = {name: poses[name] for name in POSE_ARRAYS}
     except FileNotFoundError:
         raise UserError(f"There is no {path}")
     except (zipfile.BadZipFile, ValueError, OSError, EOFError, KeyError) as error:
-        raise UserError(f"{path} is damaged: it cannot be read as numpy arrays ({type(error).__name__})")
+        raise DamagedFile(f"{path} is damaged: it cannot be read as numpy arrays ({type(error).__name__})")
     times, qpos, behaviour, carrying = (arrays[n] for n in POSE_ARRAYS[:4])
     n = len(times)
     if times.ndim != 1 or n == 0 or not np.all(np.isfinite(times)) or np.any(np.diff(times) < 0):
-        raise UserError(f"{path} is damaged: its times are not an increasing list")
+        raise DamagedFile(f"{path} is damaged: its times are not an increasing list")
     if qpos.ndim != 2 or len(qpos) != n or not np.all(np.isfinite(qpos)):
-        raise UserError(f"{path} is damaged: its qpos are not one row of finite numbers per time")
+        raise DamagedFile(f"{path} is damaged: its qpos are not one row of finite numbers per time")
     if behaviour.shape != carrying.shape or behaviour.ndim != 2 or len(behaviour) != n:
-        raise UserError(f"{path} is damaged: its behaviours and carrying are not one row per time")
+        raise DamagedFile(f"{path} is damaged: its behaviours and carrying are not one row per time")
     names = tuple(str(v) for v in arrays["behaviour_names"])
     if behaviour.size and (behaviour.min() < -1 or behaviour.max() >= len(names)):
-        raise UserError(f"{path} is damaged: a behaviour is none of its behaviour_names")
+        raise DamagedFile(f"{path} is damaged: a behaviour is none of its behaviour_names")
     if nq is not None and qpos.shape[1] != nq:
         raise UserError(f"the poses in {path} do not fit the model as it is now; run the experiment again")
     if robots is not None and behaviour.shape[1] != robots:

@@ -8,7 +8,6 @@ _HERE = Path(__file__).resolve().parent
 MODELS_DIR = _HERE / "models" if (_HERE / "models" / "khepera.xml").is_file() else _HERE.parent / "models"
 ROBOT_XML = MODELS_DIR / "khepera.xml"
 SEED_XML = MODELS_DIR / "seed.xml"
-SCENE_XML = MODELS_DIR / "scene.xml"
 WALL_RESPONSE_CSV = _HERE / "data" / "khepera_wall_response.csv"
 
 

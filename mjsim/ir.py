@@ -175,16 +175,14 @@ class IRModel:
                 _number(v) and v >= 0 for v in reflectance.values()):
             raise ValueError(f"its reflectance must give each of {', '.join(SURFACES)} a number of at least 0")
         parameters["reflectance"] = {k: float(v) for k, v in reflectance.items()}
-        for name in ("lobe_sigma_deg", "noise_sd"):
-            if name in parameters and not (_number(parameters[name]) and parameters[name] >= 0):
-                raise ValueError(f"its {name} must be a number of at least 0, not {parameters[name]!r}")
-        if parameters.get("lobe_sigma_deg", 1) <= 0:
-            raise ValueError("its lobe_sigma_deg must be positive")
+        for name, least in (("lobe_sigma_deg", 1e-9), ("noise_sd", 0.0)):
+            if name in parameters and not (_number(parameters[name]) and parameters[name] >= least):
+                raise ValueError(f"its {name} must be a number of at least {least:g}, not {parameters[name]!r}")
         response = content.get("response")
         if response is not None:
-            response = _fields_of(WallResponse, response, "response", optional=("rms_error",))
-            for name in ("scale", "threshold", "offset_mm", "gain_log_sd"):
-                if name not in response or not _number(response[name]):
+            response = _fields_of(WallResponse, response, "response")
+            for name in ("scale", "threshold", "offset_mm", "gain_log_sd", "rms_error"):
+                if (name != "rms_error" or name in response) and not _number(response.get(name)):
                     raise ValueError(f"its response needs a number {name}")
             if response["scale"] <= 0 or response["gain_log_sd"] < 0:
                 raise ValueError("its response needs a positive scale and a gain_log_sd of at least 0")
@@ -196,7 +194,7 @@ def _number(value) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
-def _fields_of(cls, content, name: str, optional: tuple[str, ...] = ()) -> dict:
+def _fields_of(cls, content, name: str) -> dict:
     if not isinstance(content, dict):
         raise ValueError(f"its {name} must be a table")
     known = {f.name for f in dataclasses.fields(cls)}

@@ -13,6 +13,8 @@ import numpy as np
 
 from mjsim.clusters import ClusterStats, held_up, measure, seed_centres
 
+HOLD_REACH = 0.1  # m: a seed held up this close to a robot's centre is that robot's
+
 
 @dataclass(frozen=True)
 class WorldTruth:
@@ -22,7 +24,7 @@ class WorldTruth:
       time: simulated seconds since the start.
       arena: the inner side of the square arena, m.
       robot_poses: (robots, 3): x, y (m) and heading (rad, counter-clockwise from east) of every robot.
-      robot_carrying: (robots,): whether a seed is held up near each robot (``HOLD_REACH`` of the records).
+      robot_carrying: (robots,): whether a seed is held up within ``HOLD_REACH`` of each robot.
       seed_centres: (seeds, 3): the centre of every seed, m.
       seed_carried: (seeds,): whether each seed is held up (its centre more than 20 mm above the floor).
       cluster_labels: (seeds,): the cluster of each seed on the floor, 0 to clusters - 1; -1 for carried.
@@ -55,7 +57,7 @@ class WorldTruth:
            cluster_distance: float | None = None) -> "WorldTruth":
         """The truth of ``world`` in ``frame`` (anything with ``MjData``'s ``xpos``, ``xmat`` and
         ``geom_xpos``; by default its data now). ``robot_carrying`` and ``stats`` are computed where not
-        given (a robot carries when a held-up seed's centre is within 0.1 m of its own)."""
+        given."""
         from mjsim.clusters import DEFAULT_CLUSTER_DISTANCE
 
         distance = DEFAULT_CLUSTER_DISTANCE if cluster_distance is None else cluster_distance
@@ -66,7 +68,7 @@ class WorldTruth:
         if stats is None:
             stats = measure(centres, distance)
         if robot_carrying is None:
-            near = np.linalg.norm(poses[:, None, :2] - centres[None, carried, :2], axis=2) < 0.1
+            near = np.linalg.norm(poses[:, None, :2] - centres[None, carried, :2], axis=2) < HOLD_REACH
             robot_carrying = near.any(axis=1)
         return cls(time=time, arena=world.config.arena, robot_poses=poses, robot_carrying=robot_carrying,
                    seed_centres=centres, seed_carried=carried, cluster_labels=stats.labels,

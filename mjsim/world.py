@@ -161,9 +161,9 @@ def _joint_size(model: mujoco.MjModel, joint: int) -> int:
     return {mujoco.mjtJoint.mjJNT_FREE: 7, mujoco.mjtJoint.mjJNT_BALL: 4}.get(model.jnt_type[joint], 1)
 
 
-def _robot_spec() -> tuple[mujoco.MjSpec, HomePose]:
-    """The robot as the world attaches it, and its home pose (read from its keyframe, which is then left out:
-    a world has one start, not one keyframe per robot)."""
+def _robot_spec() -> tuple[mujoco.MjSpec, mujoco.MjModel, HomePose]:
+    """The robot as the world attaches it, compiled, and its home pose (read from its keyframe, which is then
+    left out: a world has one start, not one keyframe per robot)."""
     spec = mujoco.MjSpec.from_file(str(assets.ROBOT_XML))
     # No rangefinder is computed by the physics. The IR sensors are cast by mjsim.ir (which skips the robot's
     # own parts and knows surfaces); the gripper's barrier is cast by mjsim.khepera when a controller reads
@@ -172,10 +172,10 @@ def _robot_spec() -> tuple[mujoco.MjSpec, HomePose]:
     for sensor in list(spec.sensors):
         if sensor.type == mujoco.mjtSensor.mjSENS_RANGEFINDER:
             spec.delete(sensor)
-    home = HomePose.of(spec.compile())
+    compiled = spec.compile()
     for key in list(spec.keys):
         spec.delete(key)
-    return spec, home
+    return spec, compiled, HomePose.of(compiled)
 
 
 def _add_arena(spec: mujoco.MjSpec, side: float) -> None:
@@ -280,7 +280,7 @@ class Layout:
     seeds: list[tuple[float, float, float]]
 
 
-def layout(config: WorldConfig, rng: np.random.Generator, robot_radius: float, seed_radius: float) -> Layout:
+def layout(config: WorldConfig, rng: np.random.Generator, seed_radius: float) -> Layout:
     """Draw the start of a world: robots, then seeds, each at a random place clear of the others and of the
     walls, with a random heading.
 
@@ -305,15 +305,13 @@ def check_layout(config: WorldConfig) -> None:
       WorldError: as ``build_world`` would, in the same sentence.
     """
     config.check()
-    robot_radius, seed_radius, _ = _model_sizes(_robot_spec()[0], mujoco.MjSpec.from_file(str(assets.SEED_XML)))
-    layout(config, np.random.default_rng(config.seed), robot_radius, seed_radius)
+    layout(config, np.random.default_rng(config.seed), _seed_size(mujoco.MjSpec.from_file(str(assets.SEED_XML)))[0])
 
 
-def _model_sizes(robot_spec: mujoco.MjSpec, seed_spec: mujoco.MjSpec) -> tuple[float, float, float]:
-    """The robot's radius, and the seed's radius and half height, from the compiled MJCF."""
-    robot_radius = float(robot_spec.compile().geom("body").size[0])
-    seed_radius, seed_half_height = (float(v) for v in seed_spec.compile().geom("seed").size[:2])
-    return robot_radius, seed_radius, seed_half_height
+def _seed_size(seed_spec: mujoco.MjSpec) -> tuple[float, float]:
+    """The seed's radius and half height, from the compiled MJCF."""
+    radius, half_height = (float(v) for v in seed_spec.compile().geom("seed").size[:2])
+    return radius, half_height
 
 
 def build_world(config: WorldConfig, rng: np.random.Generator | None = None) -> World:
@@ -330,9 +328,10 @@ def build_world(config: WorldConfig, rng: np.random.Generator | None = None) -> 
     config.check()
     rng = np.random.default_rng(config.seed) if rng is None else rng
 
-    robot_spec, home = _robot_spec()
+    robot_spec, robot, home = _robot_spec()
     seed_spec = mujoco.MjSpec.from_file(str(assets.SEED_XML))
-    robot_radius, seed_radius, seed_half_height = _model_sizes(robot_spec, seed_spec)
+    robot_radius = float(robot.geom("body").size[0])
+    seed_radius, seed_half_height = _seed_size(seed_spec)
 
     spec = mujoco.MjSpec()
     spec.copy_during_attach = True  # the robot and seed specs are attached many times
@@ -360,7 +359,7 @@ def build_world(config: WorldConfig, rng: np.random.Generator | None = None) -> 
     spec.stat.center = [0, 0, 0]
     _add_arena(spec, config.arena)
 
-    start = layout(config, rng, robot_radius, seed_radius)
+    start = layout(config, rng, seed_radius)
     prefixes = []
     for i, (x, y, heading) in enumerate(start.robots):
         frame = spec.worldbody.add_frame(pos=[x, y, 0.0], quat=_quat_z(heading))

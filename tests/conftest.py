@@ -31,8 +31,13 @@ def wheel_venv(tmp_path_factory):
 
     base = tmp_path_factory.mktemp("package")
     root = Path(__file__).resolve().parents[1]
+    leftover = not (root / "build").exists()
     built = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", str(root), "-w",
                             str(base / "dist")], capture_output=True, text=True, timeout=600)
+    if leftover:  # setuptools builds in the checkout's build/: leave the checkout as it was
+        import shutil
+
+        shutil.rmtree(root / "build", ignore_errors=True)
     assert built.returncode == 0, built.stderr
     wheel = next((base / "dist").glob("khepera_mujoco-*.whl"))
     venv.create(base / "venv", with_pip=True)

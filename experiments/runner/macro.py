@@ -188,9 +188,10 @@ class PFSMRun:
         return Assembled(self.summarise(folder, experiment))
 
     def summarise(self, folder: RunFolder, experiment: Experiment) -> dict:
-        if not self.stored(folder, experiment).keys:
+        try:
+            return read_json(folder.path / MARKER)["summary"]
+        except (UserError, KeyError):
             return {"replications_done": 0}
-        return read_json(folder.path / MARKER)["summary"]
 
 
 def _mean(values: np.ndarray) -> float | None:

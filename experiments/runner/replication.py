@@ -47,12 +47,11 @@ from experiments.records import TIMESERIES_COLUMNS, PoseRecord
 from mjsim.clusters import held_up, measure, seed_centres
 from mjsim.ir import IRModel
 from mjsim.simulation import SENSING_PERIOD, SensedState, Simulation
-from mjsim.truth import WorldTruth
+from mjsim.truth import HOLD_REACH, WorldTruth
 from mjsim.world import WorldConfig, build_world
 
 REACH = 0.04  # m from the robot's front to the nearest seed's centre: that seed is the one found
 FRONT = 0.045  # m ahead of the robot's centre: its front (27.5 mm) and the gap a discrimination ends at
-HOLD_REACH = 0.1  # m: a seed held up this close to a robot is that robot's
 LONE_DROP_WAIT = 10.0  # s: a dropped seed is judged alone at the latest this long after it came down
 SETTLE_TIME = 1.0  # s: without decisions, a seed set down is judged this long after it came down
 OCCUPANCY_PERIOD = 1.0  # s

@@ -29,7 +29,7 @@ from importlib import metadata as package_metadata
 
 from experiments.errors import UserError
 from experiments.experiment import Experiment, ExperimentError
-from experiments.records import RunFolder, as_json, damaged, digests, write_json
+from experiments.records import DamagedFile, RunFolder, as_json, damaged, digests, write_json
 from experiments.runner.progress import RunBar
 from experiments.runner.simulator import Simulator, Task
 
@@ -71,9 +71,9 @@ class Configuration:
         path = self.folder.metadata_path
         try:
             existing = self.folder.metadata()
+        except DamagedFile:
+            return  # a run.json cut short: the stored tasks say what the folder holds
         except UserError as error:
-            if "damaged" in str(error):
-                return  # a run.json cut short: the stored tasks say what the folder holds
             raise UserError(f"{error}; choose another output folder")
         mine = as_json(self.description())
         theirs = {key: existing.get(key) for key in mine}
@@ -141,7 +141,6 @@ class Outcome:
     failed: list[str] = field(default_factory=list)
     interrupted: bool = False
     wall_time_s: float = 0.0
-    warnings: list[str] = field(default_factory=list)
     repaired: int = 0  # configurations whose folder was made whole without running anything
 
 
@@ -172,10 +171,7 @@ def _plan(configuration: Configuration, notes: list[str]) -> _Plan:
         notes += stored.damaged
     if configuration.whole(keys):
         return _Plan(configuration, [], len(keys), whole=True)
-    try:
-        texts = experiment.texts()
-    except ExperimentError as error:
-        raise UserError(str(error))
+    texts = experiment.texts()
     pending = [Task(simulator, experiment, key, configuration.name, texts)
                for key in simulator.keys(experiment) if key not in keys]
     return _Plan(configuration, pending, len(keys), whole=False, remaining=len(pending))
@@ -278,15 +274,13 @@ def _complete(plan: _Plan, backend: str, workers: int, outcome: Outcome, bar: Ru
     configuration = plan.configuration
     simulator, folder, experiment = configuration.simulator, configuration.folder, configuration.experiment
     plan.remaining = -1  # being assembled: an interruption now leaves it "interrupted"
-    stored = simulator.stored(folder, experiment).keys
-    if len(stored) < len(simulator.keys(experiment)):
+    if plan.failures:  # every other task is stored (or was whole already)
         _write_status(plan, backend, workers, "failed")
         plan.remaining = 0
         return
     assembled = simulator.assemble(folder, experiment)
     for warning in assembled.warnings:
         bar.write(f"khepera: {warning.rstrip('.')}.")
-        outcome.warnings.append(warning)
     folder.remove_partials()
     _write_status(plan, backend, workers, "finished", assembled.summary, simulator.files(experiment),
                   assembled.warnings)

@@ -7,12 +7,13 @@
 Both step the robots in 20 ms control periods (``frame_skip`` of them a step), observe what a robot senses
 and command what it commands (``mjsim.envs.core``: the spaces and their units), and reward a task:
 ``"avoid"`` (forward motion without touching anything) or ``"cluster"`` (the change of the mean cluster
-size). ``gymnasium`` and ``pettingzoo`` are optional: ``pip install -e ".[envs]"``.
+size). ``gymnasium`` and ``pettingzoo`` are optional: ``pip install -e ".[envs]"``. Importing
+``mjsim.envs.single`` registers the Gymnasium ids.
 """
 
 from mjsim.envs.core import TASKS, EnvConfig
 
-__all__ = ["EnvConfig", "KheperaEnv", "KheperaParallelEnv", "TASKS", "register"]
+__all__ = ["EnvConfig", "KheperaEnv", "KheperaParallelEnv", "TASKS"]
 
 
 def __getattr__(name):
@@ -26,11 +27,3 @@ def __getattr__(name):
         return KheperaParallelEnv
     raise AttributeError(f"module 'mjsim.envs' has no attribute {name!r}")
 
-
-def register() -> None:
-    """Register ``KheperaAvoid-v0`` and ``KheperaCluster-v0`` with Gymnasium (done on import of
-    ``mjsim.envs.single``; ``gymnasium.make("KheperaAvoid-v0")`` needs ``import mjsim.envs.single`` first,
-    or the ``entry_point`` string, which imports it)."""
-    from mjsim.envs.single import register as register_single
-
-    register_single()

@@ -43,7 +43,6 @@ from mjsim.world import WorldConfig, build_world
 
 TASKS = ("avoid", "cluster")
 REWARDS = ("shared", "per_robot")
-OBSERVATION_SIZE = N_PROXIMITY + 5
 PULSES_PER_TICK = 2 * MAX_SPEED  # at most, a wheel at full speed over one 20 ms tick
 
 
@@ -130,6 +129,22 @@ def observation_bounds(config: EnvConfig) -> tuple[np.ndarray, np.ndarray]:
 def action_bounds(config: EnvConfig) -> tuple[np.ndarray, np.ndarray]:
     return (np.array([-config.max_speed, -config.max_speed, 0, 0], dtype=np.float32),
             np.array([config.max_speed, config.max_speed, 1, 1], dtype=np.float32))
+
+
+class Rendered:
+    """``render`` and ``close`` of an environment that holds its ``episode`` and ``render_mode``."""
+
+    episode: "Episode | None"
+    render_mode: str | None
+
+    def render(self):
+        if self.render_mode != "rgb_array" or self.episode is None:
+            return None
+        return self.episode.frame()
+
+    def close(self):
+        if self.episode is not None:
+            self.episode.close()
 
 
 class Episode:

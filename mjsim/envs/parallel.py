@@ -18,10 +18,10 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from mjsim.envs.core import EnvConfig, Episode, action_bounds, observation_bounds
+from mjsim.envs.core import EnvConfig, Episode, Rendered, action_bounds, observation_bounds
 
 
-class KheperaParallelEnv(ParallelEnv):
+class KheperaParallelEnv(Rendered, ParallelEnv):
     """Kheperas in the walled arena with seeds, one agent each.
 
     Args:
@@ -81,12 +81,3 @@ class KheperaParallelEnv(ParallelEnv):
         if truncated:
             self.agents = []
         return observations, rewards, terminations, truncations, infos
-
-    def render(self):
-        if self.render_mode != "rgb_array" or self.episode is None:
-            return None
-        return self.episode.frame()
-
-    def close(self):
-        if self.episode is not None:
-            self.episode.close()

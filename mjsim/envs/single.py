@@ -18,12 +18,12 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from mjsim.envs.core import EnvConfig, Episode, action_bounds, observation_bounds
+from mjsim.envs.core import EnvConfig, Episode, Rendered, action_bounds, observation_bounds
 
 IDS = {"KheperaAvoid-v0": "avoid", "KheperaCluster-v0": "cluster"}
 
 
-class KheperaEnv(gymnasium.Env):
+class KheperaEnv(Rendered, gymnasium.Env):
     """One Khepera with its gripper in the walled arena, among seeds (``mjsim.envs.core`` says what it
     observes, commands and is rewarded for).
 
@@ -63,15 +63,6 @@ class KheperaEnv(gymnasium.Env):
         reward = self.episode.step()[0]
         info = {"time_s": self.episode.sim.time, "touching": bool(self.episode.touch[0])}
         return self.episode.observe()[0], reward, False, self.episode.truncated, info
-
-    def render(self):
-        if self.render_mode != "rgb_array" or self.episode is None:
-            return None
-        return self.episode.frame()
-
-    def close(self):
-        if self.episode is not None:
-            self.episode.close()
 
 
 def register() -> None:
