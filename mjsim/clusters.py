@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from mjsim import portable
+
 DEFAULT_CLUSTER_DISTANCE = 0.03  # m between centres: a gap of 14 mm between 16 mm seeds, under one diameter
 CARRIED_HEIGHT = 0.02  # m: a standing seed's centre is at 12.5 mm, a lying one's at 8 mm
 
@@ -85,7 +87,7 @@ def seed_centres(world, frame=None) -> np.ndarray:
 def seed_tilts(world) -> np.ndarray:
     """Angles (degrees) between each seed's axis and the vertical: 0 standing, 90 lying on its side."""
     axis_z = world.data.geom_xmat[world.seed_geom_ids].reshape(-1, 3, 3)[:, 2, 2]
-    return np.degrees(np.arccos(np.clip(np.abs(axis_z), 0.0, 1.0)))
+    return np.degrees(portable.arccos(np.clip(np.abs(axis_z), 0.0, 1.0)))
 
 
 def held_up(centres: np.ndarray) -> np.ndarray:

@@ -30,7 +30,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from mjsim import assets, raycast
+from mjsim import assets, portable, raycast
 from mjsim.world import SURFACES
 
 N_SENSORS = 8
@@ -79,9 +79,9 @@ class Lobe:
         uu, vv = np.meshgrid(u, v)
         dirs = np.column_stack([uu.ravel(), vv.ravel(), -np.ones(uu.size)])
         dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
-        off_axis = np.arccos(np.clip(-dirs[:, 2], -1, 1))
-        weights = np.exp(-0.5 * (off_axis / math.radians(sigma_deg)) ** 2)
-        weights /= np.sum(weights * np.cos(off_axis) ** 3)
+        cosine = np.clip(-dirs[:, 2], -1, 1)
+        weights = portable.exp(-0.5 * (portable.arccos(cosine) / math.radians(sigma_deg)) ** 2)
+        weights /= np.sum(weights * (cosine * cosine * cosine))
         return cls(directions=dirs, weights=weights)
 
     def flat_wall_irradiance(self, distance_mm: np.ndarray, offset_mm: float) -> np.ndarray:
@@ -132,7 +132,7 @@ class WallResponse:
                 fitted = (errors[i], float(scales[i]), thresholds[i], offset)
         error, scale, threshold, offset = fitted
         e = lobe.flat_wall_irradiance(d, offset)
-        gains = np.exp(np.linspace(-2.5, 2.5, 501))
+        gains = portable.exp(np.linspace(-2.5, 2.5, 501))
         log_gains = []
         for s in range(N_SENSORS):
             predicted = np.clip(scale * (gains[:, None] * e[None, :] - threshold), 0, MAX_COUNT)
@@ -226,7 +226,7 @@ class IRSensors:
         self.response = ir.response or WallResponse.fit(self.lobes[2])
         n = world.n_robots
         self.gains = (np.ones((n, N_SENSORS)) if nominal
-                      else np.exp(rng.normal(0.0, self.response.gain_log_sd, size=(n, N_SENSORS))))
+                      else portable.exp(rng.normal(0.0, self.response.gain_log_sd, size=(n, N_SENSORS))))
         unknown = set(world.geom_surface) - set(params.reflectance)
         if unknown:
             raise ValueError(f"no reflectance for surfaces {sorted(unknown)}")

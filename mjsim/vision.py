@@ -76,11 +76,13 @@ class Seed:
 
 @dataclass(frozen=True)
 class Seen:
-    """What ``measure`` found: the seeds, their clusters' labels, and the seeds left out in grippers."""
+    """What ``measure`` or ``SeedTracker`` found: the seeds, their clusters' labels, and the seeds left out in
+    grippers."""
 
     seeds: list[Seed]
     labels: np.ndarray
     in_grippers: int
+    remembered: int = 0  # of ``seeds``, by ``SeedTracker``: not seen in this frame, counted where last seen
 
     @property
     def n_clusters(self) -> int:
@@ -142,17 +144,23 @@ def find_seeds(image: np.ndarray, projection, half_side: float, seed_radius: flo
       half_side: half the arena's inner side, m; what lies outside is not looked at.
       seed_radius: m.
     """
+    found = detect_seeds(image, projection, half_side, seed_radius)
+    return [seed for seed, held in found if not held], sum(held for _, held in found)
+
+
+def detect_seeds(image: np.ndarray, projection, half_side: float, seed_radius: float = 0.008
+                 ) -> list[tuple[Seed, bool]]:
+    """Every seed a top view shows, each with whether it touches a gripper in the picture (``find_seeds``
+    leaves those out; ``SeedTracker`` asks where they are)."""
     import cv2
 
     height, width = image.shape[:2]
     hue, saturation, value = _hsv(image)
     wood = seed_pixels(hue, saturation, value) & arena_pixels((height, width), projection, half_side)
     near_gripper = touching(gripper_pixels(hue, saturation, value))
-    centre = projection.project(np.array([[0.0, 0.0, STANDING_TOP]]))[0]
-    edge = projection.project(np.array([[seed_radius, 0.0, STANDING_TOP]]))[0]
-    radius_px = float(np.hypot(*(edge - centre)))
+    radius_px = _radius_px(projection, seed_radius)
     count, blobs, stats, _ = cv2.connectedComponentsWithStats(wood.astype(np.uint8), connectivity=8)
-    found, in_grippers = [], 0
+    found = []
     for b in range(1, count):
         x, y, w, h, area = stats[b]
         if area < CORE * radius_px ** 2:
@@ -165,12 +173,17 @@ def find_seeds(image: np.ndarray, projection, half_side: float, seed_radius: flo
             ys, xs = np.nonzero(core)
             lying = _elongation(xs, ys) >= LYING_ELONGATION
             u, v = xs.mean() + x0, ys.mean() + y0
-            if np.count_nonzero(region & near_gripper[y0:y1, x0:x1]) >= 3:  # in a gripper's grasp, or under its arm
-                in_grippers += 1
-                continue
+            held = np.count_nonzero(region & near_gripper[y0:y1, x0:x1]) >= 3  # in a grasp, or under an arm
             point = projection.to_plane(np.array([[u, v]]), LYING_TOP if lying else STANDING_TOP)[0]
-            found.append(Seed(float(point[0]), float(point[1]), bool(lying), (float(u), float(v))))
-    return found, in_grippers
+            found.append((Seed(float(point[0]), float(point[1]), bool(lying), (float(u), float(v))), bool(held)))
+    return found
+
+
+def _radius_px(projection, seed_radius: float) -> float:
+    """A seed's radius in the picture, at the arena's centre and the height of a standing seed's top."""
+    centre = projection.project(np.array([[0.0, 0.0, STANDING_TOP]]))[0]
+    edge = projection.project(np.array([[seed_radius, 0.0, STANDING_TOP]]))[0]
+    return float(math.hypot(*(edge - centre)))
 
 
 def _peaks(blob: np.ndarray, radius_px: float) -> list[np.ndarray]:
@@ -247,3 +260,88 @@ def measure(image: np.ndarray, projection, half_side: float, distance: float = D
     xy = np.array([[s.x, s.y] for s in seeds]).reshape(-1, 2)
     labels = cluster_labels(xy, distance) if len(seeds) else np.zeros(0, int)
     return Seen(seeds, labels, in_grippers)
+
+
+FOLLOW = 2.0  # seed radii: a seed seen this near where one was last seen is that one
+STILL = 1.0  # seed radii: a seed in a gripper this near where one lay still lies there, in a grasp or under an arm
+FLOOR_TOLERANCE = 20  # levels of 255 in each channel from the floor's colour: a pixel that shows bare floor
+EMPTY_SHARE = 0.5  # of a seed's disc showing bare floor where a seed was last seen: it is gone from there
+
+
+class SeedTracker:
+    """Seeds followed across the frames of one arena, as an experimenter watching a video counts them.
+
+    A seed seen on the floor in a frame is followed to the next: the seed seen nearest where it was (within
+    ``FOLLOW`` radii) is the same one. A seed not seen again is still counted where it was last seen while
+    something covers that place (a robot's body or arm); it is dropped when the place is seen empty (at least
+    ``EMPTY_SHARE`` of its disc shows the floor's colour: taken away, or pushed from there) or when it is seen
+    carried: a seed in a gripper counts only where a seed lay (within ``STILL`` radii), for a robot grasping
+    one or driving its arm over one, and one seen in a gripper anywhere else is held up or pushed along.
+
+    Args:
+      half_side: half the arena's inner side, m.
+      distance: the cluster rule's distance (``mjsim.clusters``), m.
+      seed_radius: m.
+    """
+
+    def __init__(self, half_side: float, distance: float = DEFAULT_CLUSTER_DISTANCE, seed_radius: float = 0.008):
+        self.half_side, self.distance, self.seed_radius = half_side, distance, seed_radius
+        self.seeds: list[Seed] = []  # counted on the floor
+
+    def update(self, image: np.ndarray, projection) -> Seen:
+        """The seeds counted after the frame ``image`` (RGB, seen through ``projection``), and their clusters;
+        ``Seen.remembered`` of them were not seen in it."""
+        found = detect_seeds(image, projection, self.half_side, self.seed_radius)
+        free = [seed for seed, held in found if not held]
+        held = [seed for seed, held in found if held]
+        lost = _unpaired(self.seeds, free, FOLLOW * self.seed_radius)
+        pairs = _pairs(lost, held, STILL * self.seed_radius)
+        still = [lost[i] for i, _ in pairs]
+        unseen = [seed for i, seed in enumerate(lost) if i not in dict(pairs)]
+        held = [seed for j, seed in enumerate(held) if j not in {j for _, j in pairs}]
+        remembered = [seed for seed, gone in zip(unseen, self._seen_empty(image, projection, unseen)) if not gone]
+        counted = self.seeds = free + still + remembered
+        xy = np.array([[s.x, s.y] for s in counted]).reshape(-1, 2)
+        labels = cluster_labels(xy, self.distance) if len(counted) else np.zeros(0, int)
+        return Seen(counted, labels, in_grippers=len(held), remembered=len(remembered) + len(still))
+
+    def _seen_empty(self, image: np.ndarray, projection, seeds: list[Seed]) -> list[bool]:
+        """Whether the floor shows where each of ``seeds`` was last seen."""
+        if not seeds:
+            return []
+        height, width = image.shape[:2]
+        arena = arena_pixels((height, width), projection, self.half_side)
+        floor = np.median(image[::8, ::8, :3][arena[::8, ::8]].reshape(-1, 3), axis=0)
+        radius_px = _radius_px(projection, self.seed_radius)
+        r = int(math.ceil(radius_px))
+        offsets = np.array([(dx, dy) for dy in range(-r, r + 1) for dx in range(-r, r + 1)
+                            if dx * dx + dy * dy <= radius_px * radius_px])
+        empty = []
+        for seed in seeds:
+            u, v = projection.project(np.array([[seed.x, seed.y, LYING_TOP if seed.lying else STANDING_TOP]]))[0]
+            columns = np.clip(np.round(u).astype(int) + offsets[:, 0], 0, width - 1)
+            rows = np.clip(np.round(v).astype(int) + offsets[:, 1], 0, height - 1)
+            bare = np.all(np.abs(image[rows, columns, :3].astype(float) - floor) <= FLOOR_TOLERANCE, axis=1)
+            empty.append(bool(np.mean(bare) >= EMPTY_SHARE))
+        return empty
+
+
+def _pairs(last: list[Seed], now: list[Seed], gate: float) -> list[tuple[int, int]]:
+    """Pairs (i, j) of a seed of ``last`` and one of ``now`` within ``gate`` (m) of each other, nearest
+    first, each seed in one pair at most."""
+    gaps = sorted((math.hypot(a.x - b.x, a.y - b.y), i, j) for i, a in enumerate(last) for j, b in enumerate(now))
+    pairs, used_last, used_now = [], set(), set()
+    for gap, i, j in gaps:
+        if gap > gate:
+            break
+        if i not in used_last and j not in used_now:
+            pairs.append((i, j))
+            used_last.add(i)
+            used_now.add(j)
+    return pairs
+
+
+def _unpaired(last: list[Seed], now: list[Seed], gate: float) -> list[Seed]:
+    """The seeds of ``last`` that no seed of ``now`` pairs with (``_pairs``)."""
+    paired = {i for i, _ in _pairs(last, now, gate)}
+    return [seed for i, seed in enumerate(last) if i not in paired]

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from mjsim import assets
+from mjsim import assets, portable
 
 WALL_HEIGHT = 0.08  # m; not given in the paper: above any seed held up by the gripper (a choice)
 WALL_CONTACT_BITS = 4  # contype and conaffinity of the walls: robot bodies and seeds collide, gripper pads do not
@@ -122,7 +122,7 @@ class World:
         frame = self.data if frame is None else frame
         xpos = frame.xpos[self.robot_body_ids]
         xmat = frame.xmat[self.robot_body_ids].reshape(-1, 3, 3)
-        heading = np.arctan2(xmat[:, 1, 0], xmat[:, 0, 0])
+        heading = portable.arctan2(xmat[:, 1, 0], xmat[:, 0, 0])
         return np.column_stack([xpos[:, 0], xpos[:, 1], heading])
 
 

@@ -1,5 +1,6 @@
 """Pictures: the scene's cameras, rendering from records, and clusters measured from pictures."""
 
+import dataclasses
 import math
 
 import mujoco
@@ -199,12 +200,38 @@ def test_the_vision_summary_compares_with_all_seeds_and_with_those_in_sight():
     from experiments.studies.vision_check import Moment, summarise
 
     # replication, time, seen, clusters seen, size seen, on the floor, hidden, size, size of those in sight, covered
-    moments = [Moment(0, 0.0, 20, 10, 2.0, 20, 0, 2.0, 2.0, 0),  # all seen
-               Moment(0, 10.0, 19, 10, 1.9, 20, 1, 1.92, 1.9, 1),  # one covered: right, 1 % off the whole
-               Moment(0, 20.0, 18, 10, 1.8, 20, 1, 2.0, 1.9, 0)]  # one at a gripper, and one more missed
+    moments = [Moment(0, 0.0, 20, 10, 2.0, 20, 0, 2.0, 2.0, 0, False),  # all seen
+               Moment(0, 10.0, 19, 10, 1.9, 20, 1, 1.92, 1.9, 1, False),  # one covered: right, 1 % off the whole
+               Moment(0, 20.0, 18, 10, 1.8, 20, 1, 2.0, 1.9, 0, False)]  # one at a gripper, and one more missed
     summary = summarise(moments)
     assert summary["count_right"] == pytest.approx(2 / 3)
+    followed = [dataclasses.replace(m, tracked=True) for m in moments]  # then every seed on the floor counts
+    assert summarise(followed)["count_right"] == pytest.approx(1 / 3)
     assert summary["size_within_5_percent"] == pytest.approx(2 / 3)  # 0 %, 1 %, 10 % off
     assert summary["size_within_5_percent_of_visible"] == pytest.approx(2 / 3)  # 0 %, 0 %, 5.3 % off
     assert summary["moments_with_hidden_seeds"] == pytest.approx(2 / 3)
     assert summary["moments_with_covered_seeds"] == pytest.approx(1 / 3)
+
+
+def test_a_seed_a_robot_covers_is_counted_where_it_was_seen_until_its_place_shows_empty():
+    world = world_of(robots=1, seeds=2)
+    world.place_robot(0, -0.2, -0.25, math.pi)
+    lay(world, 0, 0.1, 0.1, False)
+    lay(world, 1, -0.1, 0.2, False)
+    tracker = vision.SeedTracker(world.half_side)
+    camera = render.ArenaView(world, "top", size=(1280, 1280))
+    try:
+        def frame():
+            return tracker.update(camera.render(), camera.camera())
+
+        assert len(frame().seeds) == 2
+        world.place_robot(0, 0.1, 0.1, 0.0)  # its body over the first seed
+        assert len(vision.measure(camera.render(), camera.camera(), world.half_side).seeds) == 1
+        seen = frame()
+        assert len(seen.seeds) == 2 and seen.remembered == 1
+        lay(world, 0, 0.1, -0.2, False)  # taken away from under it, and the robot drives off
+        world.place_robot(0, -0.2, -0.25, math.pi)
+        seen = frame()
+        assert len(seen.seeds) == 2 and seen.remembered == 0  # the old place seen empty, the seed seen anew
+    finally:
+        camera.close()

@@ -47,6 +47,9 @@ def test_the_records_are_complete(short_run):
     assert meta["sim_time_s"] == 300
     assert meta["wall_time_s"] > 0
     assert meta["versions"]["mujoco"]
+    from mjsim.numerics import maths_variant
+
+    assert meta["numerics"]["maths_variant"] == maths_variant()  # what the same files depend on
     assert meta["experiment"]["robots"] == 3
     for name in ("mean_cluster_size.png", "start.png", "end.png", "start_photo.png", "end_photo.png",
                  "replications/0/poses.npz"):

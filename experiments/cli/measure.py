@@ -16,12 +16,15 @@ def add_parser(commands) -> None:
     measure = commands.add_parser(
         "measure", help="measure the clusters of a 3D run from pictures, as an experimenter with a camera would",
         description="Render the plan view of a khepera run folder's recorded moments, find the seeds in the "
-                    "pictures (mjsim.vision), apply the cluster rule, and write timeseries_vision.csv, "
+                    "pictures (mjsim.vision), follow them from moment to moment, apply the cluster rule, and write timeseries_vision.csv, "
                     "vision.json and vision.png beside the ground truth.")
     measure.add_argument("folder", type=Path, help="a khepera run output folder")
     measure.add_argument("--from-images", action="store_true", dest="from_images", required=True,
                          help="measure from rendered pictures (the only way, for now)")
     measure.add_argument("--every", type=positive_float, default=10.0, help="simulated seconds between moments (default 10)")
+    measure.add_argument("--per-frame", action="store_true", dest="per_frame",
+                         help="read each picture alone instead of following the seeds from moment to moment "
+                              "(a seed a robot hides is then not counted)")
     measure.add_argument("--out", type=Path, default=None, help="output folder (default: DIR)")
     measure.set_defaults(handler=handle)
 
@@ -40,12 +43,13 @@ def handle(args) -> None:
     out = args.out or args.folder
     out.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
-    moments = measure_run(args.folder, every=args.every)
+    moments = measure_run(args.folder, every=args.every, track=not args.per_frame)
     if not moments:
         raise UserError(f"{args.folder} has no moment to measure")
     summary = write(out, moments)
     print(f"Measured {summary['moments']} moments from pictures in {time.perf_counter() - started:.1f} s:")
-    print(f"  seeds counted right (on the floor and not hidden) in {summary['count_right']:.1%} of moments")
+    counted = "on the floor, hidden or not" if not args.per_frame else "on the floor and not hidden"
+    print(f"  seeds counted right ({counted}) in {summary['count_right']:.1%} of moments")
     print(f"  mean cluster size within 5 % of the ground truth in {_share(summary['size_within_5_percent'])} of "
           f"moments, of the ground truth of the seeds the camera can see in "
           f"{_share(summary['size_within_5_percent_of_visible'])}")

@@ -45,6 +45,7 @@ from experiments import loading
 from experiments.experiment import Experiment
 from experiments.records import TIMESERIES_COLUMNS, PoseRecord
 from mjsim.clusters import held_up, measure, seed_centres
+from mjsim import portable
 from mjsim.ir import IRModel
 from mjsim.simulation import SENSING_PERIOD, SensedState, Simulation
 from mjsim.truth import HOLD_REACH, WorldTruth
@@ -235,7 +236,7 @@ class EncounterLog:
             if decision not in (SEED, OBSTACLE):
                 continue
             x, y, heading = poses[r]
-            front = np.array([x + FRONT * np.cos(heading), y + FRONT * np.sin(heading)])
+            front = np.array([x + FRONT * float(portable.cos(heading)), y + FRONT * float(portable.sin(heading))])
             distance = np.linalg.norm(centres[:, :2] - front, axis=1)
             distance[stats.labels < 0] = np.inf
             nearest = int(np.argmin(distance)) if len(distance) else -1

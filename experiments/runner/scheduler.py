@@ -32,6 +32,7 @@ from experiments.experiment import Experiment, ExperimentError
 from experiments.records import DamagedFile, RunFolder, as_json, damaged, digests, write_json
 from experiments.runner.progress import RunBar
 from experiments.runner.simulator import Simulator, Task
+from mjsim.numerics import numerics
 
 PACKAGES = ("khepera-mujoco", "mujoco", "numpy", "numba", "trimesh", "opencv-python-headless", "imageio", "matplotlib",
             "tqdm", "ray")
@@ -114,6 +115,7 @@ class Configuration:
                                                               for s in replication_seeds(self.experiment)]}
         content["versions"] = versions()
         content["machine"] = platform.platform()
+        content["numerics"] = numerics()
         content["backend"] = backend
         content["jobs"] = jobs
         return {**content, **self.extra}

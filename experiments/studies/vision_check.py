@@ -11,9 +11,12 @@ same moment:
   under the arm, where a picture cannot tell it from a seed held up;
 - ``mean_cluster_size``: the ground truth's, from ``timeseries.csv``.
 
-The vision is right at a moment when it sees as many seeds as lie on the floor and are not hidden. Its mean
+By default the seeds are followed from moment to moment (``mjsim.vision.SeedTracker``): a seed hidden by a
+robot is counted where it was last seen, and the vision is right at a moment when it counts every seed on the
+floor, hidden or not. With ``track=False`` (``--per-frame``) each picture is read alone, and the vision is
+right when it sees as many seeds as lie on the floor and are not hidden. Its mean
 cluster size is compared with the ground truth's twice: with all the seeds on the floor (``timeseries.csv``),
-which no camera above can match while a robot covers a seed, and with the seeds it can see (the ground truth's
+which a picture alone cannot match while a robot covers a seed, and with the seeds it can see (the ground truth's
 cluster rule applied to the true centres of the seeds not hidden), which measures the vision itself. The
 summary (``vision.json``) gives both, and how often a seed is hidden, and more than half covered.
 """
@@ -47,6 +50,7 @@ class Moment:
     mean_cluster_size: float
     mean_cluster_size_visible: float  # the ground truth's, over the seeds not hidden
     seeds_covered: int  # of the hidden: those less than VISIBLE in sight
+    tracked: bool = True  # seeds followed across moments (mjsim.vision.SeedTracker), not each picture alone
 
     def row(self) -> list:
         return [self.replication, self.time_s, self.seeds_seen, self.clusters_seen, self.mean_cluster_size_seen,
@@ -54,7 +58,9 @@ class Moment:
 
     @property
     def count_right(self) -> bool:
-        return self.seeds_seen == self.seeds_on_floor - self.seeds_hidden
+        """Followed across moments, the vision must count every seed on the floor; a picture alone, those it
+        shows."""
+        return self.seeds_seen == self.seeds_on_floor - (0 if self.tracked else self.seeds_hidden)
 
     def size_error(self, truth: float) -> float:
         """The relative error of the mean cluster size seen against ``truth``; nan where either is."""
@@ -94,8 +100,9 @@ def hidden_seeds(view, world, qpos, floor: np.ndarray) -> tuple[np.ndarray, np.n
     return covered | (floor & (in_touch[ids] >= 3)), covered
 
 
-def measure_run(path: Path, every: float = 10.0, progress: bool | None = None) -> list[Moment]:
-    """Every replication of the run folder at ``path``, every ``every`` seconds."""
+def measure_run(path: Path, every: float = 10.0, progress: bool | None = None, track: bool = True) -> list[Moment]:
+    """Every replication of the run folder at ``path``, every ``every`` seconds: its seeds followed from
+    moment to moment (``track``, ``mjsim.vision.SeedTracker``) or found in each picture alone."""
     from tqdm import tqdm
 
     from experiments.pictures import RunRecord, open_view
@@ -114,11 +121,14 @@ def measure_run(path: Path, every: float = 10.0, progress: bool | None = None) -
             record = RunRecord.open(path, replication)
             world = record.world
             view = open_view(world, "top", size=SIZE)
+            tracker = vision.SeedTracker(world.half_side, record.experiment.cluster_distance, world.seed_radius)
             try:
                 for t in times:
                     qpos = record.qpos(t)
-                    seen = vision.measure(view.render(qpos), view.camera(qpos), world.half_side,
-                                          record.experiment.cluster_distance, world.seed_radius)
+                    image = view.render(qpos)
+                    seen = tracker.update(image, view.camera(qpos)) if track else vision.measure(
+                        image, view.camera(qpos), world.half_side, record.experiment.cluster_distance,
+                        world.seed_radius)
                     centres = view.pose(qpos).geom_xpos[world.seed_geom_ids].copy()
                     floor = ~held_up(centres)
                     hidden, covered = hidden_seeds(view, world, qpos, floor)
@@ -127,7 +137,7 @@ def measure_run(path: Path, every: float = 10.0, progress: bool | None = None) -
                                           seen.mean_cluster_size, int(floor.sum()), int(hidden.sum()),
                                           record.mean_size(t),
                                           measure(visible, record.experiment.cluster_distance).mean_cluster_size,
-                                          int(covered.sum())))
+                                          int(covered.sum()), track))
                     bar.update(1)
             finally:
                 view.close()
