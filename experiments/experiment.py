@@ -232,6 +232,12 @@ class Experiment:
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
 
+    def identity(self) -> dict:
+        """What a run folder's records must share with this experiment to be its own: everything but the
+        number of replications. Replication i draws from the i-th child of the experiment's seed, whatever
+        their number, so a folder can be given more of them and keeps the ones it has."""
+        return {k: v for k, v in self.to_dict().items() if k != "replications"}
+
     @classmethod
     def from_dict(cls, content, where: str = "the experiment") -> "Experiment":
         """An experiment as ``to_dict`` gave it (a run folder's ``run.json``), without reading its files.

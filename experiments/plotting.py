@@ -8,6 +8,9 @@ from pathlib import Path
 import numpy as np
 
 
+MOST_LINES = 50  # replications drawn each as a line; beyond, the spread between them as a band
+
+
 def pyplot():
     import matplotlib
 
@@ -37,12 +40,17 @@ def mean_cluster_size(path: Path, times: np.ndarray, values: np.ndarray, title: 
     x, xlabel = time_axis(times)
     panels = [("mean cluster size (seeds)", values, True)] + [(name, v, False) for name, v in more.items()]
     for ax, (ylabel, rows, first) in zip(axes[:, 0], panels):
-        for row in rows:
-            ax.plot(x, row, color="C0", alpha=0.25, lw=0.8)
         with np.errstate(invalid="ignore"), warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)  # a moment no replication has a value for
             mean = np.nanmean(rows, axis=0)
             sd = np.nanstd(rows, axis=0, ddof=1) if len(rows) > 1 else None
+            if len(rows) > MOST_LINES:
+                low, high = np.nanpercentile(rows, [5, 95], axis=0)
+        if len(rows) > MOST_LINES:  # a band: a thousand lines would hide each other, and take seconds to draw
+            ax.fill_between(x, low, high, color="C0", alpha=0.12, lw=0, label="5 to 95 % of the replications")
+        else:
+            for row in rows:
+                ax.plot(x, row, color="C0", alpha=0.25, lw=0.8)
         ax.plot(x, mean, color="C0", lw=2, label=f"mean of {len(rows)} replication(s), {label}")
         if sd is not None:
             ax.fill_between(x, mean - sd, mean + sd, color="C0", alpha=0.2, label="± 1 sd")

@@ -31,6 +31,7 @@ import csv
 import hashlib
 import json
 import math
+import warnings
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -95,6 +96,21 @@ def write_csv(path: Path, columns: list[str], rows) -> None:
         writer.writerow(columns)
         for row in rows:
             writer.writerow([_cell(v, d) for v, d in zip(row, digits)])
+
+
+def write_columns(path: Path, columns: dict[str, np.ndarray]) -> None:
+    """``write_csv`` of a table given as equal-length arrays by column (integer arrays as integers), the
+    same text, without a Python loop over cells: for tables of many rows."""
+    formats, values = [], []
+    for name, array in columns.items():
+        array = np.asarray(array)
+        whole = np.issubdtype(array.dtype, np.integer) or array.dtype == bool
+        formats.append("%d" if whole else f"%.{12 if name.endswith('_s') or name.endswith('seconds') else 6}g")
+        values.append(array.astype(np.int64 if whole else float).tolist())
+    line = ",".join(formats)
+    with atomic(path) as tmp, open(tmp, "w", newline="") as f:
+        f.write(",".join(columns) + "\n")
+        f.writelines(line % row + "\n" for row in zip(*values))
 
 
 def _cell(value, digits: int):
@@ -185,6 +201,18 @@ def read_table(path: Path, columns: list[str]) -> dict[str, np.ndarray]:
     Raises:
       UserError: naming the file and what is wrong with it.
     """
+    fast = _numeric_table(path)
+    if fast is not None:
+        header, values = fast
+        missing = [c for c in columns if c not in header]
+        if missing:
+            raise UserError(f"{path} is not a run's table: it has no column '{missing[0]}'")
+        table = dict(zip(header, values.T.copy()))
+        for column, column_values in table.items():
+            problem = _check(column_values, _KINDS.get(column, "number"))
+            if problem:
+                raise DamagedFile(f"{path} is damaged: its column {column} holds {problem}")
+        return table
     header, rows = read_csv(path)
     missing = [c for c in columns if c not in header]
     if missing:
@@ -209,6 +237,25 @@ def read_table(path: Path, columns: list[str]) -> dict[str, np.ndarray]:
             raise DamagedFile(f"{path} is damaged: its column {column} holds {problem}")
         table[column] = values
     return table
+
+
+def _numeric_table(path: Path) -> tuple[list[str], np.ndarray] | None:
+    """A table of numbers only, every cell filled, read by numpy at C speed: (header, rows x columns); None
+    for anything else (text columns, empty cells, a damaged file), which ``read_table`` reads cell by cell
+    to say what is wrong."""
+    try:
+        with open(path, encoding="utf-8") as f:
+            header = next(csv.reader([f.readline()]))
+        if not header or any(_KINDS.get(c) == "outcome" for c in header):
+            return None
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # numpy's notice of a table with no rows
+            values = np.loadtxt(path, delimiter=",", skiprows=1, dtype=float, ndmin=2, encoding="utf-8")
+    except (OSError, UnicodeDecodeError, csv.Error, ValueError, StopIteration):
+        return None
+    if values.shape[0] == 0 or values.shape[1] != len(header):
+        return None
+    return header, values
 
 
 def _is_number(text: str) -> bool:

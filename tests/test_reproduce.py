@@ -50,5 +50,9 @@ def test_a_tiny_reproduction_writes_its_figures_report_and_resumes(tmp_path):
     before = {p: p.stat().st_mtime_ns for p in out.glob("3d/*/timeseries.csv")}
     reproduce(["fig10"], out, replications=2, duration=20, progress=False)  # resumes: nothing to run again
     assert {p: p.stat().st_mtime_ns for p in out.glob("3d/*/timeseries.csv")} == before
+    kept = {p: p.stat().st_mtime_ns for p in out.glob("3d/*/replications/*/timeseries.csv")}
+    reproduce(["fig10"], out, replications=3, duration=20, progress=False)  # one more each, the two kept
+    assert {p: p.stat().st_mtime_ns for p in kept} == kept
+    assert len(list(out.glob("3d/*/replications/2/timeseries.csv"))) == 3
     with pytest.raises(UserError, match="another experiment"):
-        reproduce(["fig10"], out, replications=3, duration=20, progress=False)
+        reproduce(["fig10"], out, replications=3, duration=30, progress=False)

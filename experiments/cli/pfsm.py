@@ -37,9 +37,12 @@ def add_parser(commands) -> None:
 
 
 def handle(args) -> None:
+    from experiments import plotting
     from experiments.cli import experiment_from_args
     from experiments.runner.macro import ModelSizes, calibrate_from, read_calibration
     from experiments.runs import checked, pfsm_configuration, run_pfsm
+
+    plotting.pyplot()  # loaded with the other libraries: the run's wall time is the run's, not an import's
 
     if args.calibrate_from and args.calibration:
         raise UserError("Give --calibrate-from or --calibration, not both")

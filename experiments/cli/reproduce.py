@@ -23,6 +23,9 @@ def add_parser(commands) -> None:
                            help="the figures to make")
     reproduce.add_argument("--replications", type=int, help="replications of every file, 3D and PFSM (quick look)")
     reproduce.add_argument("--duration", type=float, help="simulated seconds of every file, 3D and PFSM (quick look)")
+    reproduce.add_argument("--undecided-replications", type=int, metavar="N", dest="undecided_replications",
+                           help="then run the 3D settings behind every claim still undecided in 3D again with N "
+                                "replications (the ones there are kept), and report again")
     add_runner_options(reproduce)
     reproduce.add_argument("--out", type=Path, default=Path("out/reproduce"),
                            help="output folder (default out/reproduce)")
@@ -34,13 +37,13 @@ def handle(args) -> None:
     from experiments.reproduction.reproduce import reproduce
 
     done = reproduce(args.figures, args.out, replications=args.replications, duration=args.duration,
+                     undecided_replications=args.undecided_replications,
                      backend=args.backend, jobs=args.jobs, address=args.address, ship_code=args.ship_code,
                      command="khepera " + " ".join(shlex.quote(a) for a in sys.argv[1:]))
     print(f"Reproduced {', '.join(dict.fromkeys(args.figures))} in {done.seconds / 60:.1f} minutes: wrote "
           f"{done.report}, " + ", ".join(done.files))
     for claim in done.claims:
-        verdicts = "; ".join(f"{m} {('holds' if h else 'does not hold') if h is not None else 'not checked'}"
-                             for m, (h, _) in claim.results.items())
+        verdicts = "; ".join(f"{m} {claim.verdict(m)}" for m in claim.results)
         print(f"  {claim.figure}: {claim.paper[:70]}... {verdicts}")
     if done.failures:
         raise RunsFailed(f"{len(done.failures)} run(s) failed (listed above and in {done.report}); the figures "

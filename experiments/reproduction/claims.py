@@ -31,6 +31,15 @@ class Claim:
     criterion: str
     results: dict = field(default_factory=dict)  # model -> (holds: bool | None, detail: str)
     expected: dict = field(default_factory=dict)  # model -> what the paper found there (True/False), if it says
+    support: dict = field(default_factory=dict)  # model -> share of bootstrap resamples it holds in (verdicts)
+    replications: dict = field(default_factory=dict)  # model -> the fewest replications of the runs it rests on
+
+    def verdict(self, model: str) -> str:
+        """"holds", "fails", "undecided at N replications" or "not checked" (``verdicts``)."""
+        from experiments.reproduction.verdicts import verdict
+
+        return verdict(self.results.get(model, (None, ""))[0], self.support.get(model),
+                       self.replications.get(model))
 
 
 def _se(curve: Curve, t: float) -> float:
@@ -51,7 +60,7 @@ def check_all(plan: Plan, curves: dict) -> list[Claim]:
     claims = []
     names = set(plan.figures)
     if "fig9" in names:
-        claims.append(_groups_saturate_first(plan, curves))
+        claims += [_groups_saturate_first(plan, curves), *_pfsm_like_robots(plan, curves)]
     if "fig10" in names:
         claims += _ten_seeds(plan, curves)
     if "fig11" in names:
@@ -82,6 +91,44 @@ def _groups_saturate_first(plan, curves) -> Claim:
     return claim
 
 
+SIMILAR = 0.25  # "quite similar": within this share of the 3D curve
+SLIGHTLY = 0.25  # "slightly greater": by no more than this share
+
+
+def _pfsm_like_robots(plan, curves) -> list[Claim]:
+    """Figure 9's main sentence, each PFSM against the 3D simulation (which stands for the real robots)."""
+    figure = plan.figures["fig9"]
+    similar = Claim("fig9", "The PFSM's plot is quite similar to the real robots'.",
+                    f"for every group of 1 to 5 robots and at every fixed time, the PFSM's F within {SIMILAR:.0%} of "
+                    "the 3D simulation's.", expected={"pfsm": True})
+    greater = Claim("fig9", "The real robots' fitness is slightly greater than the PFSM's, the 3-robot group's "
+                    "substantially.",
+                    f"at the last fixed time the 3D F above the PFSM's for at least 4 of the 5 groups, by at most "
+                    f"{SLIGHTLY:.0%} but for 3 robots, whose excess is the largest.", expected={"pfsm": True})
+    robots3d = _by_robots(plan, curves, "3d", figure.runs)
+    for model in ("pfsm", "pfsm-calibrated"):
+        found = _by_robots(plan, curves, model, figure.runs)
+        if found is None or robots3d is None:
+            similar.results[model] = greater.results[model] = (None, "runs missing")
+            continue
+        worst, where = 0.0, ""
+        excess = {}
+        for (robots, real), (_, pfsm) in zip(robots3d, found):
+            for t in figure.times:
+                gap = abs(pfsm.at(t) / real.at(t) - 1)
+                if gap > worst:
+                    worst, where = gap, f"{robots} robots at {t:.0f} s"
+            excess[robots] = real.at(figure.times[-1]) / pfsm.at(figure.times[-1]) - 1
+        similar.results[model] = (worst <= SIMILAR, f"largest difference {worst:.0%} ({where})")
+        above = sum(e > 0 for e in excess.values())
+        others = [e for k, e in excess.items() if k != 3]
+        holds = (above >= 4 and all(e <= SLIGHTLY for e in others if e > 0) and 3 in excess
+                 and excess[3] >= max(others, default=-np.inf))
+        greater.results[model] = (bool(holds), f"3D against PFSM at {figure.times[-1]:.0f} s: " + ", ".join(
+            f"{k} robots {e:+.0%}" for k, e in sorted(excess.items())))
+    return [similar, greater]
+
+
 def _ten_seeds(plan, curves) -> list[Claim]:
     figure = plan.figures["fig10"]
     first = Claim("fig10", "With ten seeds the real robots' fitness rises fast but saturates after about 300 s.",
@@ -90,6 +137,9 @@ def _ten_seeds(plan, curves) -> list[Claim]:
     second = Claim("fig10", "In the PFSM the number of seeds changes the slope only slightly.",
                    "F at the last fixed time of 10 and 40 seeds within 25 % of 20 seeds'.",
                    expected={"pfsm": True})
+    forty = Claim("fig10", "With the real robots, 40 seeds lower the slope.",
+                  "the mean gain per second, (F - 1) / t at the last fixed time, of 40 seeds below that of 20 seeds.",
+                  expected={"3d": True})
     for model in MODELS_CHECKED:
         found = {plan.experiments[n].seeds: curves.get((model, n)) for n in figure.runs}
         if any(c is None for c in found.values()) or not {10, 20, 40} <= set(found):
@@ -103,7 +153,10 @@ def _ten_seeds(plan, curves) -> list[Claim]:
         spread = max(abs(values[10] / values[20] - 1), abs(values[40] / values[20] - 1))
         second.results[model] = (spread <= 0.25, f"F({end:.0f} s): " + ", ".join(
             f"{k} seeds {v:.2f}" for k, v in sorted(values.items())) + f"; largest difference {spread:.0%}")
-    return [first, second]
+        slope = {k: (values[k] - 1) / end for k in (20, 40)}
+        forty.results[model] = (slope[40] < slope[20], f"(F - 1) / t at {end:.0f} s: 20 seeds "
+                                f"{slope[20] * 3600:.2f} an hour, 40 seeds {slope[40] * 3600:.2f}")
+    return [first, second, forty]
 
 
 def _density(plan, curves) -> Claim:
@@ -188,6 +241,21 @@ def _long(plan, curves) -> list[Claim]:
         holds = clusters <= 1.5 and largest >= 0.9 * c.seeds
         one.results[model] = (holds, f"after {c.times[-1] / 86400:.1f} days: {clusters:.2f} clusters, the largest "
                                      f"{largest:.1f} of {c.seeds} seeds, mean size {c.mean[-1]:.2f}")
+    days = Claim("fig13", "The PFSM needs days (about 7 in the paper's figure 13b) to gather the seeds into one "
+                 "cluster.",
+                 "the first recorded moment with on average at most 1.5 clusters comes after 1 day and within 7.",
+                 expected={"pfsm": True})
+    for model in ("pfsm", "pfsm-calibrated"):
+        c = curves.get((model, name))
+        if c is None:
+            days.results[model] = (None, "runs missing")
+            continue
+        reached = np.flatnonzero(np.mean(c.clusters, axis=0) <= 1.5)
+        if not len(reached):
+            days.results[model] = (False, f"not within {c.times[-1] / 86400:.1f} days")
+            continue
+        t = float(c.times[reached[0]])
+        days.results[model] = (86400 < t <= 7 * 86400, f"at {t / 3600:.1f} h ({t / 86400:.2f} days)")
     stays = Claim("fig13", "With single-seed clusters the PFSM's fitness stops growing after about 40 minutes and "
                   "the mean cluster size stays about 3.",
                   "from 40 minutes to the end the mean stays between 2 and 4 and ends within 1 of its value at "
@@ -201,4 +269,4 @@ def _long(plan, curves) -> list[Claim]:
             holds = bool(np.all((late >= 2) & (late <= 4)) and abs(late[-1] - late[0]) <= 1)
             stays.results["pfsm"] = (holds, f"F at 40 minutes {late[0]:.2f}, lowest {late.min():.2f} and highest "
                                             f"{late.max():.2f} after it, {late[-1]:.2f} at the end")
-    return [saturate, one, stays]
+    return [saturate, one, days, stays]

@@ -11,6 +11,7 @@ from pathlib import Path
 
 from experiments.records import atomic
 from experiments.reproduction.claims import Claim
+from experiments.reproduction.verdicts import CONFIDENT, RESAMPLES
 from experiments.reproduction.curves import Curve
 from experiments.reproduction.plan import MODEL_NAMES, Plan
 from experiments.reproduction.predictions import EXPECTED_REPLICATIONS, SWEEP_REPLICATIONS
@@ -36,16 +37,17 @@ def table_at(curve: Curve | None, times: list[float]) -> list[str]:
     return [f"{curve.at(t):.2f} ± {curve.at(t, curve.sd):.2f}" for t in times]
 
 
-def _verdict(holds) -> str:
-    return {True: "holds", False: "does not hold", None: "not checked"}[holds]
+def _verdict(claim: Claim, model: str) -> str:
+    """The verdict, and the share of resamples behind it."""
+    word, share = claim.verdict(model), claim.support.get(model)
+    return word if share is None else f"{word} (it holds in {share:.0%} of {RESAMPLES} resamples)"
 
 
 def _agreement(claim: Claim, model: str) -> str:
-    holds = claim.results.get(model, (None, ""))[0]
-    expected = claim.expected.get(model)
-    if holds is None or expected is None:
+    word, expected = claim.verdict(model), claim.expected.get(model)
+    if expected is None or word not in ("holds", "fails"):
         return ""
-    return " (as the paper found)" if holds == expected else " (unlike the paper)"
+    return ", as the paper found" if (word == "holds") == expected else ", unlike the paper"
 
 
 def write(path: Path, plan: Plan, curves: dict[tuple[str, str], Curve], claims: list[Claim],
@@ -242,11 +244,24 @@ def write(path: Path, plan: Plan, curves: dict[tuple[str, str], Curve], claims: 
     if claims:
         add("## The paper's claims, one by one")
         add("")
+        add(f"Each verdict comes with the share of {RESAMPLES} bootstrap resamples of the replications in which the "
+            f"claim holds (`experiments/reproduction/verdicts.py`): it *holds* from {CONFIDENT:.0%}, *fails* up to "
+            f"{1 - CONFIDENT:.0%}, and is *undecided* between, where more replications would decide it "
+            "(`--undecided-replications N`).")
+        add("")
+        about_robots = [claim for claim in claims if "3d" in claim.expected]
+        confident = [c for c in about_robots if c.verdict("3d") in ("holds", "fails")]
+        add("Of the paper's findings on its robots, the 3D simulation " + (
+            "supports with confidence: " + "; ".join(
+                f"figure {c.figure[3:]}, \"{c.paper.rstrip('.')}\" ({c.verdict('3d')}"
+                f"{_agreement(c, '3d')})" for c in confident) if confident else "decides none with confidence")
+            + f"; {len(about_robots) - len(confident)} of {len(about_robots)} are undecided or not checked.")
+        add("")
         for claim in claims:
             add(f"**Figure {claim.figure[3:]}.** {claim.paper} *Criterion:* {claim.criterion}")
             add("")
-            for model, (holds, detail) in claim.results.items():
-                add(f"- {MODEL_NAMES[model]}: {_verdict(holds)}{_agreement(claim, model)}. {detail}.")
+            for model, (_, detail) in claim.results.items():
+                add(f"- {MODEL_NAMES[model]}: {_verdict(claim, model)}{_agreement(claim, model)}. {detail}.")
             add("")
     add("## Files")
     add("")

@@ -33,22 +33,24 @@ class Reproduction:
 
 def reproduce(figures: list[str], out: Path, replications: int | None = None, duration: float | None = None,
               backend: str = "local", jobs: int | None = None, address: str | None = None,
-              progress: bool | None = None, command: str = "khepera reproduce", ship_code: bool = False) -> Reproduction:
-    """Run what is missing, then write the figures and the report.
+              progress: bool | None = None, command: str = "khepera reproduce", ship_code: bool = False,
+              undecided_replications: int | None = None) -> Reproduction:
+    """Run what is missing, then write the figures and the report. With ``undecided_replications``, the 3D
+    settings behind every claim undecided in 3D (``verdicts``) then run with that many replications, the
+    ones there kept, and everything after them is made again.
 
     Raises:
       UserError: for an unknown figure, a bad number, or a folder of another reproduction.
       KeyboardInterrupt: after keeping what finished.
     """
-    from experiments import runner
-    from experiments.reproduction import claims, figures as drawing, report
-    from experiments.reproduction.curves import load_curve
+    from experiments.reproduction import claims, figures as drawing, report, verdicts
     from experiments.reproduction.plan import load_plan
     from experiments.reproduction.predictions import expected_errors, single_seed_sweep
-    from experiments.runner.macro import ModelSizes, calibrate_from, describe, pfsm_model
-    from experiments.runs import checked, configuration_3d, pfsm_configuration
+    from experiments.runner.macro import ModelSizes, describe, pfsm_model
+    from experiments.runs import checked, pfsm_configuration
 
-    for value, name in ((replications, "--replications"), (duration, "--duration")):
+    for value, name in ((replications, "--replications"), (duration, "--duration"),
+                        (undecided_replications, "--undecided-replications")):
         if value is not None and value <= 0:
             raise UserError(f"{name} must be positive, not {value:g}")
     started = time.perf_counter()
@@ -65,6 +67,41 @@ def reproduce(figures: list[str], out: Path, replications: int | None = None, du
         source = str(plan.folder("3d", plan.calibrate_on)) if calibration else "paper tables"
         return pfsm_configuration(experiment, plan.folder(model_name, name), sizes, calibration, name=name,
                                   source=source, figure=False)
+
+    while True:
+        curves, calibration, notes, failures = _run(plan, out, sizes, pfsm, backend, jobs, address, progress,
+                                                    ship_code)
+        checked_claims = claims.check_all(plan, curves)
+        verdicts.support(plan, curves, checked_claims)
+        more = [n for n in verdicts.undecided_runs(plan, checked_claims)
+                if undecided_replications and plan.experiments[n].replications < undecided_replications]
+        if not more:
+            break
+        print(f"khepera: {len(more)} 3D setting(s) behind undecided claims run again with {undecided_replications} "
+              f"replications: {', '.join(more)}", file=sys.stderr)
+        for name in more:
+            plan.experiments[name] = dataclasses.replace(plan.experiments[name], replications=undecided_replications)
+    files = []
+    for figure in plan.figures.values():
+        files += drawing.draw(plan, figure, curves, out)
+    reference = pfsm_model(plan.experiments[plan.calibrate_on], sizes)
+    info = describe(reference)
+    info["area_1"] = info["detection_area_m2"][0]
+    sweep = single_seed_sweep(plan, sizes) if "fig13" in plan.figures else None
+    expected = expected_errors(plan, sizes, calibration, curves)
+    path = out / "report.md"
+    report.write(path, plan, curves, checked_claims, calibration.to_dict() if calibration else None, info, sweep,
+                 expected, command, time.perf_counter() - started, files, failures, notes)
+    return Reproduction(path, checked_claims, files, failures, time.perf_counter() - started)
+
+
+def _run(plan, out: Path, sizes, pfsm, backend: str, jobs, address, progress, ship_code: bool):
+    """The plan's runs that are missing, the calibration, and the curves: (curves, calibration, notes,
+    failures)."""
+    from experiments import runner
+    from experiments.reproduction.curves import load_curve
+    from experiments.runner.macro import calibrate_from
+    from experiments.runs import configuration_3d
 
     first = [configuration_3d(plan.experiments[n], plan.folder("3d", n), name=n) for n in plan.names("3d")]
     first += [pfsm(m, n) for m in ("pfsm", "pfsm-following") for n in plan.names(m)]
@@ -104,16 +141,4 @@ def reproduce(figures: list[str], out: Path, replications: int | None = None, du
             folder = RunFolder(plan.folder(model, name))
             if folder.exists() and folder.metadata().get("status") == "finished":
                 curves[(model, name)] = load_curve(folder)
-    files = []
-    for figure in plan.figures.values():
-        files += drawing.draw(plan, figure, curves, out)
-    reference = pfsm_model(plan.experiments[plan.calibrate_on], sizes)
-    info = describe(reference)
-    info["area_1"] = info["detection_area_m2"][0]
-    sweep = single_seed_sweep(plan, sizes) if "fig13" in plan.figures else None
-    expected = expected_errors(plan, sizes, calibration, curves)
-    checked_claims = claims.check_all(plan, curves)
-    path = out / "report.md"
-    report.write(path, plan, curves, checked_claims, calibration.to_dict() if calibration else None, info, sweep,
-                 expected, command, time.perf_counter() - started, files, failures, notes)
-    return Reproduction(path, checked_claims, files, failures, time.perf_counter() - started)
+    return curves, calibration, notes, failures

@@ -22,11 +22,18 @@ import numpy as np
 from controllers.clustering import ClusteringParameters
 from experiments.errors import UserError
 from experiments.experiment import Experiment, PFSMOptions
-from experiments.records import TIMESERIES_COLUMNS, RunFolder, as_json, damaged, digests, read_json, write_csv, write_json
+from experiments.records import (TIMESERIES_COLUMNS, RunFolder, as_json, damaged, digests, read_json, write_columns,
+                                 write_json)
 from experiments.runner.simulator import Assembled, Stored, Task
 from pfsm import PFSM, Calibration, Geometry, Records, calibrate, paper_tables
 
 MARKER = "pfsm.json"
+
+
+def _size_sources() -> list:
+    from mjsim import assets, ir, ir_bench, raycast, world
+
+    return [assets.ROBOT_XML, assets.SEED_XML] + [module.__file__ for module in (ir, ir_bench, raycast, world)]
 
 
 @dataclass(frozen=True)
@@ -39,7 +46,17 @@ class ModelSizes:
 
     @classmethod
     def measure(cls, notice_threshold: int | None = None) -> "ModelSizes":
-        """Read the radii from the MJCF and measure the seed's notice distance (about a second)."""
+        """Read the radii from the MJCF and measure the seed's notice distance: about a second the first
+        time, then read from the user's cache (``mjsim.cache``), keyed by the files the measurement rests on
+        (the robot and seed models, the IR code) and the threshold."""
+        from mjsim import cache
+
+        threshold = ClusteringParameters().notice_threshold if notice_threshold is None else notice_threshold
+        return cls(**cache.remembered("model_sizes", _size_sources, {"notice_threshold": threshold},
+                                      lambda: cls._measured(threshold)))
+
+    @staticmethod
+    def _measured(threshold: int) -> dict:
         import mujoco
 
         from mjsim import assets
@@ -47,9 +64,8 @@ class ModelSizes:
 
         robot = mujoco.MjModel.from_xml_path(str(assets.ROBOT_XML))
         seed = mujoco.MjModel.from_xml_path(str(assets.SEED_XML))
-        threshold = ClusteringParameters().notice_threshold if notice_threshold is None else notice_threshold
-        return cls(robot_radius=float(robot.geom("body").size[0]), seed_radius=float(seed.geom("seed").size[0]),
-                   detection_range=seed_notice_distance(threshold))
+        return {"robot_radius": float(robot.geom("body").size[0]), "seed_radius": float(seed.geom("seed").size[0]),
+                "detection_range": seed_notice_distance(threshold)}
 
     def geometry(self, options: PFSMOptions) -> Geometry:
         return Geometry(seed_radius=self.seed_radius, robot_radius=self.robot_radius,
@@ -146,7 +162,9 @@ class PFSMRun:
         return 0.0
 
     def warm_up(self):
-        return None  # its kernel compiles in a second or so, at its first call
+        """Load the kernel from numba's cache (or compile it, a few seconds the first time) here and now."""
+        self.model.simulate(1.0, 1, 0, 1.0)
+        return None
 
     def run(self, task: Task, progress: Callable[[float], None] | None, threaded, threads) -> Records:
         records = simulate_pfsm(task.experiment, self.model, threads)
@@ -207,9 +225,9 @@ def save_pfsm(folder: RunFolder, records: Records) -> None:
     table[:, 1] = np.tile(records.times, reps)
     for i, column in enumerate(TIMESERIES_COLUMNS[2:], start=2):
         table[:, i] = getattr(records, column).reshape(-1)
-    integer = [c != "mean_cluster_size" and c != "time_s" for c in TIMESERIES_COLUMNS]
-    rows = ([int(v) if whole else float(v) for v, whole in zip(row, integer)] for row in table)
-    write_csv(folder.path / "timeseries.csv", TIMESERIES_COLUMNS, rows)
+    write_columns(folder.path / "timeseries.csv", {
+        column: table[:, i] if column in ("mean_cluster_size", "time_s") else table[:, i].astype(np.int64)
+        for i, column in enumerate(TIMESERIES_COLUMNS)})
 
 
 def calibrate_from(source: RunFolder, sizes: ModelSizes, experiment: Experiment, min_count: int = 10) -> Calibration:

@@ -76,11 +76,11 @@ class Configuration:
             return  # a run.json cut short: the stored tasks say what the folder holds
         except UserError as error:
             raise UserError(f"{error}; choose another output folder")
-        mine = as_json(self.description())
+        mine = as_json({**self.description(), "experiment": self.experiment.identity()})
         theirs = {key: existing.get(key) for key in mine}
         if isinstance(theirs.get("experiment"), dict):
             try:
-                theirs["experiment"] = as_json(Experiment.from_dict(theirs["experiment"], str(path)).to_dict())
+                theirs["experiment"] = as_json(Experiment.from_dict(theirs["experiment"], str(path)).identity())
             except ExperimentError as error:
                 raise UserError(f"{str(error).rstrip('.')}; choose another output folder")
         if theirs != mine:
@@ -236,21 +236,22 @@ def run(configurations: list[Configuration], backend: str = "local", jobs: int |
                 _start(plan, backend, workers)
                 _complete(plan, backend, workers, outcome, bar)  # nothing to run, but not whole: repair
                 outcome.repaired += 1
-        for plan in plans:
-            if plan.pending:
-                _start(plan, backend, workers)
-        if tasks:
-            here = backend == "local" or address is None  # the tasks run on this machine, with its numba cache
-            simulators = {t.simulator.name: t.simulator for t in tasks}.values()
-            compiling = [s.warm_up() for s in simulators] if here else []
-            try:
+        here = backend == "local" or address is None  # the tasks run on this machine, with its numba cache
+        simulators = {t.simulator.name: t.simulator for t in tasks}.values()
+        # before the plans' clocks start: a run's wall time is its own, not the loading of compiled code
+        compiling = [s.warm_up() for s in simulators] if here else []
+        try:
+            for plan in plans:
+                if plan.pending:
+                    _start(plan, backend, workers)
+            if tasks:
                 backends.execute_all(backend, tasks, workers, address, bar.advance, finished, ship_code)
-            except BaseException:
-                for process in compiling:
-                    warm_up.stop(process)
-                raise
+        except BaseException:
             for process in compiling:
-                warm_up.finish(process)
+                warm_up.stop(process)
+            raise
+        for process in compiling:
+            warm_up.finish(process)
     except KeyboardInterrupt:
         outcome.interrupted = True
     finally:

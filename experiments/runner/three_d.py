@@ -130,7 +130,7 @@ def _check_experiment(content, experiment: Experiment, path) -> None:
         theirs = Experiment.from_dict(content, f"{path}/{DONE_MARKER}").to_dict()
     except ExperimentError as error:
         raise UserError(f"{str(error).rstrip('.')}; choose another output folder or remove it")
-    mine = experiment.to_dict()
+    mine = experiment.identity()
     differ = [k for k in mine if theirs.get(k) != mine[k]]
     if differ:
         raise UserError(f"{path} holds a replication of another experiment ({', '.join(differ)} differ); "

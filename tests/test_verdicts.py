@@ -1,0 +1,50 @@
+"""Verdicts with their uncertainty: the share of bootstrap resamples of the replications a claim holds in."""
+
+import numpy as np
+
+from experiments.reproduction import claims, verdicts
+from experiments.reproduction.curves import Curve
+from experiments.reproduction.plan import load_plan
+
+TIMES = np.arange(0.0, 1201.0, 10.0)
+
+
+def curve(seeds: int, taus: list[float], gain: float = 1.5) -> Curve:
+    """Replications rising as 1 + gain (1 - exp(-t / tau)), one tau each."""
+    values = np.array([1 + gain * (1 - np.exp(-TIMES / tau)) for tau in taus])
+    flat = np.ones_like(values)
+    return Curve(TIMES, values, robots=3, seeds=seeds, largest=flat, clusters=flat)
+
+
+def fig10(ten_seed_taus: list[float], tmp_path):
+    plan = load_plan(["fig10"], tmp_path)
+    names = {plan.experiments[n].seeds: n for n in plan.figures["fig10"].runs}
+    curves = {("3d", names[10]): curve(10, ten_seed_taus), ("3d", names[20]): curve(20, [700.0] * 5),
+              ("3d", names[40]): curve(40, [900.0] * 5, gain=1.2)}
+    checked = claims.check_all(plan, curves)
+    verdicts.support(plan, curves, checked)
+    return plan, {c.paper[:30]: c for c in checked}
+
+
+def test_a_clear_difference_holds_in_every_resample(tmp_path):
+    _, found = fig10([80.0, 90.0, 100.0, 110.0, 120.0], tmp_path)
+    early = found["With ten seeds the real robots"]
+    assert early.support["3d"] == 1.0 and early.verdict("3d") == "holds"
+    assert early.replications["3d"] == 5
+    assert found["With the real robots, 40 seeds"].verdict("3d") == "holds"  # its slope is lower
+    assert found["In the PFSM the number of seed"].verdict("pfsm") == "not checked"  # no PFSM curves
+
+
+def test_replications_that_disagree_leave_the_verdict_undecided(tmp_path):
+    plan, found = fig10([60.0, 70.0, 80.0, 3000.0, 3000.0], tmp_path)  # two replications never level off
+    early = found["With ten seeds the real robots"]
+    assert 0.1 < early.support["3d"] < 0.9, early.support
+    assert early.verdict("3d") == "undecided at 5 replications"
+    assert set(verdicts.undecided_runs(plan, list(found.values()))) == set(plan.figures["fig10"].runs)
+
+
+def test_the_verdict_words():
+    assert verdicts.verdict(True, 0.95, 5) == "holds"
+    assert verdicts.verdict(False, 0.02, 5) == "fails"
+    assert verdicts.verdict(True, 0.6, 5) == "undecided at 5 replications"
+    assert verdicts.verdict(None, None, 5) == "not checked"
