@@ -61,6 +61,7 @@ class PFSMOptions:
     speed: float = 0.08  # m/s, the robots' mean speed (the paper)
     detection_range: float | None = None  # m from the body; None: measured with the 3D model's IR sensors
     seed_spacing: float | None = None  # m between the centres of neighbours in a cluster; None: touching
+    area_law: str = "row"  # a cluster's detection area: "row" grows with its seeds, "disc" one per cluster
     calibration: str | None = None  # a calibration.json (relative to the experiment file); None: the paper's
 
     def check(self) -> None:
@@ -73,6 +74,8 @@ class PFSMOptions:
         if isinstance(self.single_seed, bool) or not isinstance(self.single_seed, (int, float)) \
                 or not 0 <= self.single_seed <= 1:
             raise ExperimentError(f"'pfsm.single_seed' must be a probability from 0 to 1, not {self.single_seed!r}.")
+        if self.area_law not in ("row", "disc"):
+            raise ExperimentError(f"'pfsm.area_law' must be 'row' or 'disc', not {self.area_law!r}.")
         if self.time_step not in ("initial", "following"):
             raise ExperimentError(f"'pfsm.time_step' must be 'initial' or 'following', not {self.time_step!r}.")
         _positive(self.speed, "pfsm.speed")

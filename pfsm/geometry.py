@@ -18,6 +18,9 @@ a cluster when that place lies in the cluster's detection area, so a cluster is 
 The sizes come in as parameters: ``khepera pfsm`` reads the radii from the MJCF and measures the range with
 the 3D model's IR sensors (``mjsim.ir_bench.seed_notice_distance``). Because a(n) is linear in n, the
 total area of all clusters depends only on how many clusters there are and how many seeds lie in them.
+
+The paper does not say which law it used. ``area_law="disc"`` is the other reading it allows: a fixed area
+per cluster, a(n) = pi R^2 whatever its size (a cluster seen as a point).
 """
 
 from __future__ import annotations
@@ -28,6 +31,9 @@ from dataclasses import dataclass
 import numpy as np
 
 
+AREA_LAWS = ("row", "disc")
+
+
 @dataclass(frozen=True)
 class Geometry:
     """Sizes in metres."""
@@ -36,6 +42,7 @@ class Geometry:
     robot_radius: float
     detection_range: float
     seed_spacing: float | None = None  # centre to centre along an array; None: seeds touching
+    area_law: str = "row"  # "row": a(n) grows with n; "disc": pi R^2 for every size
 
     def __post_init__(self):
         for name in ("seed_radius", "robot_radius", "detection_range"):
@@ -44,6 +51,8 @@ class Geometry:
                 raise ValueError(f"{name} must be a length of 0 m or more, not {value!r}")
         if self.seed_spacing is not None and not (math.isfinite(self.seed_spacing) and self.seed_spacing > 0):
             raise ValueError(f"seed_spacing must be a positive length, not {self.seed_spacing!r}")
+        if self.area_law not in AREA_LAWS:
+            raise ValueError(f"area_law must be one of {', '.join(AREA_LAWS)}, not {self.area_law!r}")
 
     @property
     def spacing(self) -> float:
@@ -57,6 +66,8 @@ class Geometry:
     def detection_area(self, n) -> np.ndarray:
         """a(n) in m^2 for clusters of n seeds (0 for n = 0)."""
         n = np.asarray(n, float)
+        if self.area_law == "disc":
+            return np.where(n >= 1, math.pi * self.reach ** 2, 0.0)
         area = math.pi * self.reach ** 2 + 2 * self.reach * (n - 1) * self.spacing
         return np.where(n >= 1, area, 0.0)
 
@@ -64,9 +75,12 @@ class Geometry:
         """The summed detection area of ``clusters`` clusters holding ``seeds_in_clusters`` seeds, m^2."""
         clusters = np.asarray(clusters, float)
         seeds = np.asarray(seeds_in_clusters, float)
+        if self.area_law == "disc":
+            return clusters * math.pi * self.reach ** 2 + 0.0 * seeds
         return clusters * (math.pi * self.reach ** 2 - 2 * self.reach * self.spacing) \
             + seeds * 2 * self.reach * self.spacing
 
     def to_dict(self) -> dict:
         return {"seed_radius": self.seed_radius, "robot_radius": self.robot_radius,
-                "detection_range": self.detection_range, "seed_spacing": self.spacing, "reach": self.reach}
+                "detection_range": self.detection_range, "seed_spacing": self.spacing, "reach": self.reach,
+                "area_law": self.area_law}

@@ -71,7 +71,7 @@ class ModelSizes:
         return Geometry(seed_radius=self.seed_radius, robot_radius=self.robot_radius,
                         detection_range=self.detection_range if options.detection_range is None
                         else options.detection_range,
-                        seed_spacing=options.seed_spacing)
+                        seed_spacing=options.seed_spacing, area_law=options.area_law)
 
 
 def read_calibration(path: str | Path) -> Calibration:
