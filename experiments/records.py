@@ -90,7 +90,7 @@ def write_json(path: Path, content: dict) -> None:
 def write_csv(path: Path, columns: list[str], rows) -> None:
     """Rows of values under ``columns``, written atomically: floats in 6 significant digits, times and
     durations (columns ending in ``_s`` or ``seconds``) in 12."""
-    digits = [12 if c.endswith("_s") or c.endswith("seconds") else 6 for c in columns]
+    digits = [_digits(c) for c in columns]
     with atomic(path) as tmp, open(tmp, "w", newline="") as f:
         writer = csv.writer(f, lineterminator="\n")
         writer.writerow(columns)
@@ -105,12 +105,17 @@ def write_columns(path: Path, columns: dict[str, np.ndarray]) -> None:
     for name, array in columns.items():
         array = np.asarray(array)
         whole = np.issubdtype(array.dtype, np.integer) or array.dtype == bool
-        formats.append("%d" if whole else f"%.{12 if name.endswith('_s') or name.endswith('seconds') else 6}g")
+        formats.append("%d" if whole else f"%.{_digits(name)}g")
         values.append(array.astype(np.int64 if whole else float).tolist())
     line = ",".join(formats)
     with atomic(path) as tmp, open(tmp, "w", newline="") as f:
         f.write(",".join(columns) + "\n")
         f.writelines(line % row + "\n" for row in zip(*values))
+
+
+def _digits(column: str) -> int:
+    """Significant digits of a column's floats: 12 for times and durations, 6 for the rest."""
+    return 12 if column.endswith("_s") or column.endswith("seconds") else 6
 
 
 def _cell(value, digits: int):
@@ -202,36 +207,29 @@ def read_table(path: Path, columns: list[str]) -> dict[str, np.ndarray]:
       UserError: naming the file and what is wrong with it.
     """
     fast = _numeric_table(path)
-    if fast is not None:
-        header, values = fast
-        missing = [c for c in columns if c not in header]
-        if missing:
-            raise UserError(f"{path} is not a run's table: it has no column '{missing[0]}'")
-        table = dict(zip(header, values.T.copy()))
-        for column, column_values in table.items():
-            problem = _check(column_values, _KINDS.get(column, "number"))
-            if problem:
-                raise DamagedFile(f"{path} is damaged: its column {column} holds {problem}")
-        return table
-    header, rows = read_csv(path)
+    header, rows = fast if fast is not None else read_csv(path)
     missing = [c for c in columns if c not in header]
     if missing:
         raise UserError(f"{path} is not a run's table: it has no column '{missing[0]}'")
     table = {}
     for i, column in enumerate(header):
         kind = _KINDS.get(column, "number")
-        cells = [row[i] for row in rows]
-        if kind == "outcome":
-            bad = next((c for c in cells if c not in OUTCOMES), None)
-            if bad is not None:
-                raise DamagedFile(f"{path} is damaged: '{bad}' in its column {column} is none of {', '.join(OUTCOMES)}")
-            table[column] = np.array(cells, dtype=str)
-            continue
-        try:
-            values = np.array([float(c) if c != "" else math.nan for c in cells], dtype=float)
-        except ValueError:
-            bad = next(c for c in cells if not _is_number(c))
-            raise DamagedFile(f"{path} is damaged: '{bad}' in its column {column} is not a number")
+        if fast is not None:
+            values = rows[:, i].copy()
+        else:
+            cells = [row[i] for row in rows]
+            if kind == "outcome":
+                bad = next((c for c in cells if c not in OUTCOMES), None)
+                if bad is not None:
+                    raise DamagedFile(f"{path} is damaged: '{bad}' in its column {column} is none of "
+                                      f"{', '.join(OUTCOMES)}")
+                table[column] = np.array(cells, dtype=str)
+                continue
+            try:
+                values = np.array([float(c) if c != "" else math.nan for c in cells], dtype=float)
+            except ValueError:
+                bad = next(c for c in cells if not _is_number(c))
+                raise DamagedFile(f"{path} is damaged: '{bad}' in its column {column} is not a number")
         problem = _check(values, kind)
         if problem:
             raise DamagedFile(f"{path} is damaged: its column {column} holds {problem}")

@@ -39,14 +39,20 @@ def key() -> dict[str, str]:
     return {"mujoco": mujoco.__version__, "maths_variant": maths_variant()}
 
 
-def run_digests() -> dict[str, str]:
-    """The reference run's digests, made now in a temporary folder."""
+def reference_experiment(duration: float = DURATION):
+    """The reference setting's first replication, ``duration`` simulated seconds of it."""
     from experiments.experiment import Experiment
+
+    return Experiment.from_toml(ROOT / "experiments" / "paper" / "reference.toml").with_overrides(
+        duration=duration, replications=1)
+
+
+def run_digests(duration: float = DURATION) -> dict[str, str]:
+    """The digests of the reference run of ``duration`` s, made now in a temporary folder."""
     from experiments.records import read_poses, sha256
     from experiments.runs import run_3d
 
-    experiment = Experiment.from_toml(ROOT / "experiments" / "paper" / "reference.toml").with_overrides(
-        duration=DURATION, replications=1)
+    experiment = reference_experiment(duration)
     with tempfile.TemporaryDirectory() as folder:
         replication = run_3d(experiment, folder, jobs=1, pictures=False, progress=False).folder.replication_dir(0)
         digests = {name: sha256(replication / name) for name in ("timeseries.csv", "encounters.csv")}

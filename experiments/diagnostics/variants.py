@@ -7,8 +7,8 @@ another last bit, and a chaotic system such as robots pushing seeds turns that b
 This command runs the same replication (the reference setting's first, ``--duration`` simulated seconds)
 once per variant, each in a fresh process with that variable set, and compares with the first, as found:
 
-- **run**: the replication's records (``timeseries.csv``, ``encounters.csv``, ``occupancy.csv`` and the
-  recorded poses), by SHA-256;
+- **run**: the replication's records as the oracle digests them (``timeseries.csv``, ``encounters.csv`` and
+  the recorded poses, ``experiments.diagnostics.oracle``);
 - **MuJoCo alone**: the same world stepped with seeded random wheel and gripper controls and no
   controller, IR or measure of the project's; it tells what MuJoCo's own maths calls do under a variant;
 - **IR**: the IR model's precomputed weights and a set of readings, the project's own maths before it
@@ -29,7 +29,6 @@ import json
 import os
 import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -52,9 +51,6 @@ VARIANTS: tuple[tuple[str, dict[str, str], bool], ...] = (
      False),
 )
 
-RECORDS = ("timeseries.csv", "encounters.csv", "occupancy.csv")
-
-
 def _digest(*arrays: np.ndarray) -> str:
     h = hashlib.sha256()
     for array in arrays:
@@ -67,23 +63,12 @@ def probe(duration: float) -> dict[str, str]:
     a fresh process)."""
     import mujoco
 
-    from experiments.experiment import Experiment
-    from experiments.records import read_poses, sha256
+    from experiments.diagnostics import oracle
     from experiments.runner.replication import replication_world
-    from experiments.runs import run_3d
     from mjsim.ir import IRParameters, Lobe, WallResponse
 
-    experiment = Experiment.from_toml(Path(__file__).parents[1] / "paper" / "reference.toml").with_overrides(
-        duration=duration, replications=1)
-    digests = {}
-    with tempfile.TemporaryDirectory() as folder:
-        run = run_3d(experiment, folder, jobs=1, pictures=False)
-        replication = run.folder.replication_dir(0)
-        h = hashlib.sha256()
-        for name in RECORDS:
-            h.update(sha256(replication / name).encode())
-        h.update(_digest(read_poses(replication / "poses.npz").qpos).encode())
-        digests["run"] = h.hexdigest()[:16]
+    experiment = oracle.reference_experiment(duration)
+    digests = {"run": hashlib.sha256("".join(oracle.run_digests(duration).values()).encode()).hexdigest()[:16]}
 
     world, _, _ = replication_world(experiment, 0)
     model, data = world.model, world.data

@@ -232,15 +232,6 @@ def _long(plan, curves) -> list[Claim]:
     one = Claim("fig13", "In 7 days the PFSM gathers the seeds towards a single cluster.",
                 "at the end, on average at most 1.5 clusters, and the largest holds 90 % of the seeds or more.",
                 expected={"pfsm": True})
-    for model in ("pfsm", "pfsm-calibrated"):
-        c = curves.get((model, name))
-        if c is None:
-            one.results[model] = (None, "runs missing")
-            continue
-        clusters, largest = float(np.mean(c.clusters[:, -1])), float(np.mean(c.largest[:, -1]))
-        holds = clusters <= 1.5 and largest >= 0.9 * c.seeds
-        one.results[model] = (holds, f"after {c.times[-1] / 86400:.1f} days: {clusters:.2f} clusters, the largest "
-                                     f"{largest:.1f} of {c.seeds} seeds, mean size {c.mean[-1]:.2f}")
     days = Claim("fig13", "The PFSM needs days (about 7 in the paper's figure 13b) to gather the seeds into one "
                  "cluster.",
                  "the first recorded moment with on average at most 1.5 clusters comes after 1 day and within 7.",
@@ -248,8 +239,12 @@ def _long(plan, curves) -> list[Claim]:
     for model in ("pfsm", "pfsm-calibrated"):
         c = curves.get((model, name))
         if c is None:
-            days.results[model] = (None, "runs missing")
+            one.results[model] = days.results[model] = (None, "runs missing")
             continue
+        clusters, largest = float(np.mean(c.clusters[:, -1])), float(np.mean(c.largest[:, -1]))
+        holds = clusters <= 1.5 and largest >= 0.9 * c.seeds
+        one.results[model] = (holds, f"after {c.times[-1] / 86400:.1f} days: {clusters:.2f} clusters, the largest "
+                                     f"{largest:.1f} of {c.seeds} seeds, mean size {c.mean[-1]:.2f}")
         reached = np.flatnonzero(np.mean(c.clusters, axis=0) <= 1.5)
         if not len(reached):
             days.results[model] = (False, f"not within {c.times[-1] / 86400:.1f} days")
