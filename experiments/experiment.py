@@ -63,6 +63,7 @@ class PFSMOptions:
     seed_spacing: float | None = None  # m between the centres of neighbours in a cluster; None: touching
     area_law: str = "row"  # a cluster's detection area: "row" grows with its seeds, "disc" one per cluster
     calibration: str | None = None  # a calibration.json (relative to the experiment file); None: the paper's
+    interference: bool = False  # a calibrated PFSM's constants taken at this setting's interference
 
     def check(self) -> None:
         if self.duration is not None:
@@ -85,6 +86,8 @@ class PFSMOptions:
                 _positive(value, f"pfsm.{name}")
         if self.calibration is not None and not isinstance(self.calibration, str):
             raise ExperimentError(f"'pfsm.calibration' must be a file name, not {self.calibration!r}.")
+        if not isinstance(self.interference, bool):
+            raise ExperimentError(f"'pfsm.interference' must be true or false, not {self.interference!r}.")
 
 
 @dataclass(frozen=True)

@@ -74,15 +74,16 @@ def save(fig, path: Path, **options) -> None:
         fig.savefig(tmp, format="png", **options)
 
 
-def run_figure(folder, experiment=None) -> None:
+def run_figure(folder, experiment=None, series=None, simulator: str | None = None) -> None:
     """``mean_cluster_size.png`` of a run folder, 3D or PFSM: the mean cluster size, and the experiment's own
-    measures where it has any."""
+    measures where it has any. ``series``: the folder's time series as ``records.timeseries_arrays`` reads
+    it, where the caller has it in memory; ``simulator``: "3d" or "pfsm", by default what ``run.json`` says."""
     from experiments.records import TIMESERIES_COLUMNS, timeseries_arrays
 
-    meta = folder.metadata()
+    meta = folder.metadata() if experiment is None or simulator is None else {}
     e = meta["experiment"] if experiment is None else experiment.to_dict()
-    times, columns = timeseries_arrays(folder)
-    simulator = "3D simulation" if meta["simulator"] == "3d" else "PFSM"
+    times, columns = timeseries_arrays(folder) if series is None else series
+    simulator = "3D simulation" if (simulator or meta["simulator"]) == "3d" else "PFSM"
     title = f"{e['robots']} robots, {e['seeds']} seeds, {e['arena'] * 100:.0f} x {e['arena'] * 100:.0f} cm arena"
     more = {name: values for name, values in columns.items() if name not in TIMESERIES_COLUMNS}
     mean_cluster_size(folder.path / "mean_cluster_size.png", times, columns["mean_cluster_size"], title, simulator,

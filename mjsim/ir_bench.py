@@ -84,7 +84,23 @@ def seed_notice_distance(threshold: int, headings_deg=np.arange(-60.0, 61.0, 5.0
 
     Deterministic: every gain 1 and no noise.
     """
-    bench = IRBench("seed", np.random.default_rng(0), nominal=True)
+    return notice_distance("seed", threshold, headings_deg, step_mm, longest_mm)
+
+
+def robot_notice_reach(threshold: int, headings_deg=np.arange(-60.0, 61.0, 5.0), step_mm: float = 0.5,
+                       longest_mm: float = 150.0) -> float:
+    """How far apart (m, centre to centre) two robots are when the first, with nominal sensors, notices the
+    other: as ``seed_notice_distance``, with another robot (its reflecting band) for the seed."""
+    bench = IRBench("robot", np.random.default_rng(0), nominal=True)
+    surface = notice_distance("robot", threshold, headings_deg, step_mm, longest_mm, bench)
+    return bench.body_radius + surface + bench.band_radius
+
+
+def notice_distance(target: str, threshold: int, headings_deg, step_mm: float, longest_mm: float,
+                    bench: IRBench | None = None) -> float:
+    """The largest distance from robot 0's body to ``target``'s nearest surface (m) at which one of its 6
+    front sensors reads above ``threshold`` at some heading, searched outwards in steps of ``step_mm``."""
+    bench = IRBench(target, np.random.default_rng(0), nominal=True) if bench is None else bench
     farthest = 0.0
     for distance in np.arange(step_mm, longest_mm + step_mm / 2, step_mm):
         seen = False

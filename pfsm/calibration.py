@@ -25,6 +25,7 @@ import math
 from dataclasses import dataclass
 
 from pfsm.geometry import Geometry
+from pfsm.interference import Interference
 from pfsm.tables import FIT_FROM_SIZE, InverseLinear, Table
 
 OUTCOMES = ("built", "took", "left")
@@ -42,6 +43,7 @@ class Calibration:
     encounter_rate_ci: tuple[tuple[float, float], tuple[float, float]]
     lone_drop_rate: float
     details: dict  # exposures, rate by clusters present, lone drops, min_count, geometry
+    interference: Interference | None = None  # measured beside the rest where the runs had 2 robots or more
 
     def to_dict(self) -> dict:
         return {
@@ -56,6 +58,7 @@ class Calibration:
                                "unit": "encounters per robot-second per unit of detection area / surface"},
             "lone_drop_rate": self.lone_drop_rate,
             **self.details,
+            **({"interference": self.interference.to_dict()} if self.interference else {}),
         }
 
     @classmethod
@@ -91,7 +94,9 @@ class Calibration:
                        encounter_rate_ci=(tuple(rate["ci95_without_seed"]), tuple(rate["ci95_with_seed"])),
                        lone_drop_rate=lone,
                        details={k: v for k, v in content.items()
-                                if k not in ("tables", "encounter_rate", "lone_drop_rate")})
+                                if k not in ("tables", "encounter_rate", "lone_drop_rate", "interference")},
+                       interference=Interference.from_dict(content["interference"]) if "interference" in content
+                       else None)
         except (KeyError, TypeError, ValueError) as error:
             raise ValueError(f"not a PFSM calibration ({type(error).__name__}: {error})") from None
 

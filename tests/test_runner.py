@@ -91,7 +91,7 @@ def test_the_ray_backend_runs_a_tiny_sweep_on_a_local_ray(uninterrupted, tmp_pat
     assert outcome.ran == 3 and not outcome.failed
     for name in TABLES:
         assert (tmp_path / "3d" / name).read_bytes() == (uninterrupted / name).read_bytes(), name
-    sizes = ModelSizes(robot_radius=0.0275, seed_radius=0.008, detection_range=0.024)
+    sizes = ModelSizes(robot_radius=0.0275, seed_radius=0.008, detection_range=0.024, robot_reach=0.1255)
     run_pfsm(TINY, tmp_path / "ray", sizes=sizes, backend="ray", jobs=2, progress=False)
     run_pfsm(TINY, tmp_path / "local", sizes=sizes, progress=False)
     assert (tmp_path / "ray" / "timeseries.csv").read_bytes() == (tmp_path / "local" / "timeseries.csv").read_bytes()

@@ -5,7 +5,6 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-import numpy as np
 
 from experiments.errors import UserError
 from experiments.experiment import Experiment
@@ -26,6 +25,9 @@ def add_parser(commands) -> None:
                            "calibration.json, and run with them (the experiment defaults to that run's)")
     pfsm.add_argument("--calibration", type=Path, metavar="FILE",
                       help="run with the tables and rates of a calibration.json written before")
+    pfsm.add_argument("--interference", action="store_true", default=None,
+                      help="with a calibration: take its rates and tables at this setting's interference between "
+                           "robots (measured in the calibration's 3D runs, carried here by robots and surface)")
     pfsm.add_argument("--min-count", type=positive_int, default=10, dest="min_count",
                       help="with --calibrate-from: sizes with fewer encounters take the fitted P(n) (default 10)")
     pfsm.add_argument("--single-seed", type=float, dest="single_seed", metavar="P",
@@ -46,6 +48,8 @@ def handle(args) -> None:
 
     if args.calibrate_from and args.calibration:
         raise UserError("Give --calibrate-from or --calibration, not both")
+    if args.interference and not (args.calibrate_from or args.calibration):
+        raise UserError("--interference goes with a calibration: give --calibrate-from DIR or --calibration FILE")
     source = RunFolder(args.calibrate_from) if args.calibrate_from else None
     if source is not None and args.out.resolve() == source.path.resolve():
         raise UserError(f"--out must be another folder than the 3D run {source.path} it calibrates from")
@@ -75,7 +79,7 @@ def _pfsm_overrides(experiment: Experiment, args) -> Experiment:
 
     experiment = with_pfsm_options(experiment, duration=args.duration, replications=args.replications,
                                    record_every=args.record_every, single_seed=args.single_seed,
-                                   time_step=args.time_step)
+                                   time_step=args.time_step, interference=args.interference)
     if args.calibrate_from or args.calibration:
         table = {k: v for k, v in experiment.pfsm.items() if k != "calibration"}
         experiment = dataclasses.replace(experiment, pfsm=table)
@@ -106,24 +110,31 @@ def print_calibration(calibration, path: Path) -> None:
     k = calibration.encounter_rate
     print(f"  encounter rate per robot-second per unit of relative detection area: {k[0]:.4f} without a seed, "
           f"{k[1]:.4f} with one; lone drops {calibration.lone_drop_rate:.5f} per carrying robot-second")
+    found = calibration.interference
+    if found is None:
+        print(f"  interference: not measured ({calibration.details.get('interference_note', '')})")
+    else:
+        print(f"  interference: {found.share:.1%} of robot-time within {found.distance * 1000:.0f} mm of another "
+              f"robot (kappa {found.kappa * 1e4:.0f} cm^2); near another, encounter rates "
+              f"{found.rate_near[0]:.4f} and {found.rate_near[1]:.4f} against {found.rate_alone[0]:.4f} and "
+              f"{found.rate_alone[1]:.4f} alone, changes x{found.destruction_factor[1]:.2f} and "
+              f"x{found.construction_factor[1]:.2f} of the tables' (--interference uses them)")
     print(f"  wrote {path}")
 
 
 def print_summary(meta: dict, out: Path, already: bool = False) -> None:
-    from experiments.records import timeseries_arrays
-
+    """What ``run.json`` says of the run (its summary, written from the records when they were made)."""
     if already:
         print(f"This PFSM run is already in {out}; nothing to run.")
-    e, model = meta["experiment"], meta["model"]
-    times, columns = timeseries_arrays(RunFolder(out))
-    final = columns["mean_cluster_size"][:, -1]
+    e, model, summary = meta["experiment"], meta["model"], meta
+    sd = summary.get("final_mean_cluster_size_sd")
     print(f"PFSM ({meta.get('calibration', 'paper tables')}): {e['robots']} robots, {e['seeds']} seeds, "
-          f"{e['arena']:g} m arena, {times[-1]:g} s x {len(final)} replication(s), "
+          f"{e['arena']:g} m arena, {summary['duration_s']:g} s x {summary['replications_done']} replication(s), "
           f"iteration {model['iteration_time_s']:.3f} s ({model['time_step']})")
-    print(f"  mean cluster size at the end: {np.nanmean(final):.2f}"
-          + (f" (sd {np.nanstd(final, ddof=1):.2f})" if len(final) > 1 else ""))
-    print(f"  largest cluster: {int(columns['largest_cluster'][:, -1].max())}; "
-          f"pick-ups {int(columns['pickups'][:, -1].sum())}, drops {int(columns['drops'][:, -1].sum())}")
+    print(f"  mean cluster size at the end: {summary['final_mean_cluster_size_mean']:.2f}"
+          + (f" (sd {sd:.2f})" if sd is not None else ""))
+    print(f"  largest cluster: {summary['final_largest_cluster_max']}; "
+          f"pick-ups {summary['pickups']}, drops {summary['drops']}")
     if meta.get("wall_time_s"):
         print(f"  {meta['sim_time_s']:g} simulated s in {meta['wall_time_s']:.2f} s of wall time")
     print(f"  wrote {out}/timeseries.csv, run.json, mean_cluster_size.png")

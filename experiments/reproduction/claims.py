@@ -21,7 +21,8 @@ import numpy as np
 from experiments.reproduction.curves import Curve, saturation_time
 from experiments.reproduction.plan import Plan
 
-MODELS_CHECKED = ("3d", "pfsm", "pfsm-calibrated")
+MODELS_CHECKED = ("3d", "pfsm", "pfsm-calibrated", "pfsm-interference")
+PFSMS_CHECKED = MODELS_CHECKED[1:]
 
 
 @dataclass
@@ -106,7 +107,7 @@ def _pfsm_like_robots(plan, curves) -> list[Claim]:
                     f"at the last fixed time the 3D F above the PFSM's for at least 4 of the 5 groups, by at most "
                     f"{SLIGHTLY:.0%} but for 3 robots, whose excess is the largest.", expected={"pfsm": True})
     robots3d = _by_robots(plan, curves, "3d", figure.runs)
-    for model in ("pfsm", "pfsm-calibrated"):
+    for model in PFSMS_CHECKED:
         found = _by_robots(plan, curves, model, figure.runs)
         if found is None or robots3d is None:
             similar.results[model] = greater.results[model] = (None, "runs missing")
@@ -236,7 +237,7 @@ def _long(plan, curves) -> list[Claim]:
                  "cluster.",
                  "the first recorded moment with on average at most 1.5 clusters comes after 1 day and within 7.",
                  expected={"pfsm": True})
-    for model in ("pfsm", "pfsm-calibrated"):
+    for model in PFSMS_CHECKED:
         c = curves.get((model, name))
         if c is None:
             one.results[model] = days.results[model] = (None, "runs missing")

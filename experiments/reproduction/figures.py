@@ -15,14 +15,15 @@ from experiments.reproduction.curves import Curve
 from experiments.reproduction.plan import Figure, Plan
 
 CSV_COLUMNS = ["figure", "panel", "model", "configuration", "time_s", "mean", "sd", "replications"]
-STYLES = {"pfsm": "-", "pfsm-calibrated": "--", "pfsm-single-seed": ":"}
+STYLES = {"pfsm": "-", "pfsm-calibrated": "--", "pfsm-interference": "-.", "pfsm-single-seed": ":"}
+PFSM_LABELS = {"pfsm": "paper tables", "pfsm-calibrated": "calibrated", "pfsm-interference": "calibrated, interference"}
 PANEL_LETTERS = "abcdef"
 
 
 def panel_curves(plan: Plan, figure: Figure, curves: dict, row: tuple[str, ...]) -> tuple[list, list]:
     """The (model, name, curve) triples of a row's 3D panel and of its PFSM panel."""
     left = [("3d", name, curves.get(("3d", name))) for name in row]
-    right = [(model, name, curves.get((model, name))) for name in row for model in ("pfsm", "pfsm-calibrated")]
+    right = [(model, name, curves.get((model, name))) for name in row for model in PFSM_LABELS]
     right += [("pfsm-single-seed", name, curves.get(("pfsm", name))) for name in figure.pfsm_only]
     return [c for c in left if c[2] is not None], [c for c in right if c[2] is not None]
 
@@ -54,7 +55,7 @@ def draw(plan: Plan, figure: Figure, curves: dict[tuple[str, str], Curve], out: 
                 if model == "pfsm-single-seed":
                     label = f"{label}, single-seed clusters"
                 elif c == 1:
-                    label = f"{label}, {'calibrated' if model == 'pfsm-calibrated' else 'paper tables'}"
+                    label = f"{label}, {PFSM_LABELS[model]}"
                 line_colour = "C7" if model == "pfsm-single-seed" else colour[name]
                 ax.plot(x, mean, STYLES.get(model, "-"), color=line_colour, lw=1.6, label=label)
                 if curve.replications > 1:

@@ -6,7 +6,9 @@ Every file a chosen figure names runs once per model, into ``<out>/<model>/<file
 - ``pfsm``: the PFSM with the paper's tables (``khepera pfsm``);
 - ``pfsm-following``: the same with the iteration's duration following the clusters as they merge;
 - ``pfsm-calibrated``: the PFSM with the tables and rates measured in the 3D runs of ``calibrate_on``
-  (which therefore always runs in 3D), predicting every other setting without recalibrating.
+  (which therefore always runs in 3D), predicting every other setting without recalibrating;
+- ``pfsm-interference``: the same calibration with its constants taken at each setting's interference
+  between robots, measured in the same 3D runs (``pfsm.interference``).
 
 Files under a figure's ``pfsm_only`` run in the ``pfsm`` model alone.
 """
@@ -23,9 +25,11 @@ from experiments.experiment import Experiment, ExperimentError
 
 PAPER = Path(__file__).resolve().parents[1] / "paper"
 FIGURES = ("fig9", "fig10", "fig11", "fig12", "fig13")
-MODELS = ("3d", "pfsm", "pfsm-following", "pfsm-calibrated")
+MODELS = ("3d", "pfsm", "pfsm-following", "pfsm-calibrated", "pfsm-interference")
+CALIBRATED = ("pfsm-calibrated", "pfsm-interference")  # the models calibrated on the 3D runs
 MODEL_NAMES = {"3d": "3D simulation", "pfsm": "PFSM, paper's tables", "pfsm-following":
-               "PFSM, paper's tables, iterations following the clusters", "pfsm-calibrated": "PFSM, calibrated on 3D"}
+               "PFSM, paper's tables, iterations following the clusters", "pfsm-calibrated": "PFSM, calibrated on 3D",
+               "pfsm-interference": "PFSM, calibrated on 3D, with interference"}
 
 
 @dataclass(frozen=True)
@@ -57,7 +61,7 @@ class Plan:
         names = []
         for figure in self.figures.values():
             names += list(figure.runs) + (list(figure.pfsm_only) if model == "pfsm" else [])
-        if model in ("3d", "pfsm-calibrated"):
+        if model in ("3d", *CALIBRATED):
             names.append(self.calibrate_on)
         return list(dict.fromkeys(names))
 

@@ -26,9 +26,9 @@ def largest_error(predicted, three_d, end: float) -> tuple[float, float] | None:
 
 def expected_errors(plan, sizes, calibration, curves) -> list[dict]:
     """How far each PFSM lies from the 3D mean, for every setting the figures hold (``largest_error``, to the
-    end of the 3D runs): "paper" and "calibrated", the expected curves (the means of
-    ``EXPECTED_REPLICATIONS`` replications, so that the PFSM's own spread drops out), and "plotted", the
-    calibrated PFSM's replications of the figures."""
+    end of the 3D runs): "paper", "calibrated" and "interference" (the calibrated PFSM at the setting's
+    interference), the expected curves (the means of ``EXPECTED_REPLICATIONS`` replications, so that the
+    PFSM's own spread drops out), and "plotted", the calibrated PFSM's replications of the figures."""
     rows = []
     for name in plan.names("pfsm-calibrated"):
         three_d = curves.get(("3d", name))
@@ -37,17 +37,46 @@ def expected_errors(plan, sizes, calibration, curves) -> list[dict]:
         experiment = plan.experiments[name]
         end = float(three_d.times[-1])
         row = {"name": name, "calibrated_on": name == plan.calibrate_on}
+        interfering = dataclasses.replace(experiment, pfsm={**experiment.pfsm, "interference": True})
         for label, model in (("paper", pfsm_model(experiment, sizes)),
-                             ("calibrated", pfsm_model(experiment, sizes, calibration) if calibration else None)):
+                             ("calibrated", pfsm_model(experiment, sizes, calibration) if calibration else None),
+                             ("interference", pfsm_model(interfering, sizes, calibration)
+                              if calibration and calibration.interference else None)):
             if model is None:
                 continue
             records = model.simulate(end, EXPECTED_REPLICATIONS, experiment.seed, 60.0)
             mean = np.nanmean(records.mean_cluster_size, axis=0)
             row[label] = largest_error(lambda t: mean[int(round(t / 60))], three_d, end)
+        if "interference" in row:  # the 3D mean's own standard error where the interference PFSM is worst
+            t = row["interference"][1]
+            row["noise"] = three_d.at(t, three_d.sd) / np.sqrt(three_d.replications) / three_d.at(t)
         plotted = curves.get(("pfsm-calibrated", name))
         if plotted is not None:
             row["plotted"] = largest_error(plotted.at, three_d, min(end, float(plotted.times[-1])))
         rows.append(row)
+    return rows
+
+
+def interference_shares(plan, sizes, calibration) -> list[dict]:
+    """For every 3D setting of the plan, the share of robot-time near another robot measured in its runs and
+    the share the calibration's law gives (``pfsm.interference``): the check of that law."""
+    from experiments.records import RunFolder
+    from experiments.runner.macro import interference_records
+    from pfsm.interference import share_near
+
+    if calibration is None or calibration.interference is None:
+        return []
+    law = calibration.interference
+    rows = []
+    for name in plan.names("3d"):
+        folder = RunFolder(plan.folder("3d", name))
+        if not folder.exists() or folder.metadata().get("status") != "finished":
+            continue
+        experiment = plan.experiments[name]
+        measured = share_near(interference_records(folder, experiment), law.distance)
+        rows.append({"name": name, "robots": experiment.robots, "surface": experiment.arena ** 2,
+                     "measured": measured, "law": law.share_at(experiment.robots, experiment.arena ** 2),
+                     "calibrated_on": name == plan.calibrate_on})
     return rows
 
 

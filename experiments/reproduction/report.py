@@ -13,7 +13,7 @@ from experiments.records import atomic
 from experiments.reproduction.claims import Claim
 from experiments.reproduction.verdicts import CONFIDENT, RESAMPLES
 from experiments.reproduction.curves import Curve
-from experiments.reproduction.plan import MODEL_NAMES, Plan
+from experiments.reproduction.plan import CALIBRATED, MODEL_NAMES, MODELS, Plan
 from experiments.reproduction.predictions import EXPECTED_REPLICATIONS, SWEEP_REPLICATIONS
 from pfsm import PAPER_CONSTRUCTION, PAPER_DESTRUCTION
 
@@ -52,7 +52,8 @@ def _agreement(claim: Claim, model: str) -> str:
 
 def write(path: Path, plan: Plan, curves: dict[tuple[str, str], Curve], claims: list[Claim],
           calibration: dict | None, model_info: dict, sweep: list[tuple[float, list[float]]] | None,
-          expected: list[dict], command: str, wall_time_s: float, files: list[str], failures: list[str], notes: list[str] = ()) -> None:
+          expected: list[dict], command: str, wall_time_s: float, files: list[str], failures: list[str],
+          notes: list[str] = (), shares: list[dict] = ()) -> None:
     lines: list[str] = []
     add = lines.append
     add("# Martinoli and Mondada's clustering experiment, reproduced")
@@ -91,6 +92,10 @@ def write(path: Path, plan: Plan, curves: dict[tuple[str, str], Curve], claims: 
     add("- **PFSM calibrated on the 3D runs** (`pfsm-calibrated/`, `khepera pfsm --calibrate-from`): the tables "
         "and encounter rates measured in the 3D runs of the reference setting, used unchanged for every other "
         "setting.")
+    add("- **PFSM calibrated on the 3D runs, with interference** (`pfsm-interference/`, `khepera pfsm "
+        "--calibrate-from ... --interference`): the same calibration with its rates and tables taken at each "
+        "setting's interference between robots, measured in the same 3D runs and carried to the setting by the "
+        "number of robots and the surface (see below). Beyond the paper, as its later literature did.")
     add("")
     add("Relative error, as the paper computes it: the standard error of the mean over the replications, "
         "relative to the mean, the largest over all recorded moments from 1 s on.")
@@ -105,7 +110,7 @@ def write(path: Path, plan: Plan, curves: dict[tuple[str, str], Curve], claims: 
         add(f"Curves: [`{figure.name}.csv`]({figure.name}.csv). {what} (mean ± sd over replications):")
         add("")
         for models, names, times in (("3d",), figure.runs, figure.times), \
-                (("pfsm", "pfsm-calibrated"), list(figure.runs) + list(figure.pfsm_only),
+                (("pfsm", *CALIBRATED), list(figure.runs) + list(figure.pfsm_only),
                  figure.pfsm_times or figure.times):
             sample = next((curves.get((m, n)) for m in models for n in names if curves.get((m, n)) is not None), None)
             chosen = pick_times(times, sample)
@@ -114,7 +119,7 @@ def write(path: Path, plan: Plan, curves: dict[tuple[str, str], Curve], claims: 
             add("|---|---|---|" + "---|" * len(chosen) + "---|")
             for name in names:
                 for model in models:
-                    if model == "pfsm-calibrated" and name in figure.pfsm_only:
+                    if model in CALIBRATED and name in figure.pfsm_only:
                         continue
                     curve = curves.get((model, name))
                     if curve is None:
@@ -130,7 +135,8 @@ def write(path: Path, plan: Plan, curves: dict[tuple[str, str], Curve], claims: 
     add("## Relative errors against the paper's")
     add("")
     for model, bound, who in (("3d", PAPER_ROBOTS_ERROR, "its robots"), ("pfsm", PAPER_PFSM_ERROR, "its PFSM"),
-                              ("pfsm-calibrated", PAPER_PFSM_ERROR, "its PFSM")):
+                              ("pfsm-calibrated", PAPER_PFSM_ERROR, "its PFSM"),
+                              ("pfsm-interference", PAPER_PFSM_ERROR, "its PFSM")):
         errors = {n: c.relative_error() for (m, n), c in curves.items() if m == model}
         errors = {n: e for n, e in errors.items() if math.isfinite(e)}
         if errors:
@@ -197,24 +203,38 @@ def write(path: Path, plan: Plan, curves: dict[tuple[str, str], Curve], claims: 
                 add(f"| {row['clusters_present']} | {row['robot_seconds']:.0f} | {row['encounters']} | "
                     f"{row['observed_rate']:.4f} | {row['model_rate']:.4f} |")
         add("")
+        if calibration.get("interference"):
+            _interference(add, calibration["interference"], shares)
         if expected:
             add("How well each PFSM predicts the 3D simulation: the largest relative error of its mean against "
-                "the 3D mean (5 replications) at every minute from 5 minutes to the end of the 3D runs. "
+                "the 3D mean at every minute from 5 minutes to the end of the 3D runs. "
                 f"*Expected*: the PFSM's mean over {EXPECTED_REPLICATIONS} replications, its own spread gone; "
-                "*plotted*: over the replications of the figures. Target: 20 % for the calibrated PFSM in the "
-                "reference setting, on which it is calibrated; the other settings it predicts unchanged.")
+                "*plotted*: over the replications of the figures. Targets: 20 % for the calibrated PFSM in the "
+                "reference setting, on which it is calibrated; for the PFSM with interference, 15 % on every "
+                "20-minute setting and 25 % on the 2-hour run. The other settings each predicts unchanged.")
             add("")
-            add("| configuration | paper's tables, expected | calibrated, expected | calibrated, plotted |")
-            add("|---|---|---|---|")
+            add("| configuration | 3D replications | paper's tables, expected | calibrated, expected | "
+                "with interference, expected | 3D standard error there | calibrated, plotted |")
+            add("|---|---|---|---|---|---|---|")
             for row in expected:
-                cells = []
-                for key in ("paper", "calibrated"):
+                cells = [str(curves[("3d", row["name"])].replications)]
+                for key in ("paper", "calibrated", "interference"):
                     cells.append(f"{row[key][0]:.0%} (at {row[key][1]:.0f} s)" if key in row else "-")
+                cells.append(f"{row['noise']:.0%}" if "noise" in row else "-")
                 plotted = row.get("plotted")
                 cells.append(f"{plotted[0]:.0%} (at {plotted[1]:.0f} s)" if plotted else "-")
                 add(f"| `{row['name']}`{' (calibrated on)' if row['calibrated_on'] else ''} | " + " | ".join(cells)
                     + " |")
             add("")
+            judged = [(row, curves[("3d", row["name"])].times[-1] > 1200 + 1e-9) for row in expected
+                      if "interference" in row]
+            if judged:
+                short = [row for row, long in judged if not long]
+                within = [row for row in short if row["interference"][0] <= 0.15]
+                add(f"With interference: {len(within)} of {len(short)} 20-minute settings within 15 %"
+                    + "".join(f"; `{row['name']}` {row['interference'][0]:.0%} (target 25 %)"
+                              for row, long in judged if long) + ".")
+                add("")
     following = [(n, curves.get(("pfsm", n)), curves.get(("pfsm-following", n))) for n in plan.names("pfsm-following")]
     following = [(n, a, b) for n, a, b in following if a is not None and b is not None]
     if following:
@@ -266,6 +286,44 @@ def write(path: Path, plan: Plan, curves: dict[tuple[str, str], Curve], claims: 
     add("## Files")
     add("")
     add("Figures and their curves: " + ", ".join(f"`{f}`" for f in files) + ". Run folders: "
-        + ", ".join(f"`{m}/`" for m in ("3d", "pfsm", "pfsm-following", "pfsm-calibrated")) + ".")
+        + ", ".join(f"`{m}/`" for m in MODELS) + ".")
     with atomic(path) as tmp:
         tmp.write_text("\n".join(lines) + "\n")
+
+
+def _interference(add, found: dict, shares: list[dict]) -> None:
+    """The interference measured in the calibration runs, and its law against every 3D setting."""
+    counts = found["counts"]
+    add(f"**Interference** (`pfsm.interference`). A robot is *near* another while their centres are within "
+        f"{found['distance_m'] * 1000:.1f} mm, where the 3D model's IR sensors notice another robot at the "
+        f"controller's threshold. In the calibration runs ({found['robots']} robots in "
+        f"{found['surface_m2']:.2f} m^2) a robot spent {found['share_near']:.1%} of its time near another, which "
+        f"gives kappa = {found['kappa_m2'] * 1e4:.0f} cm^2 in the law pi = 1 - exp(-kappa (N - 1) / S). Alone and "
+        f"near, the quantities of the calibrated PFSM:")
+    add("")
+    add("| | alone | near another robot |")
+    add("|---|---|---|")
+    add(f"| robot-s without / with a seed | {counts['alone']['robot_seconds'][0]:.0f} / "
+        f"{counts['alone']['robot_seconds'][1]:.0f} | {counts['near']['robot_seconds'][0]:.0f} / "
+        f"{counts['near']['robot_seconds'][1]:.0f} |")
+    for k, what in ((0, "without a seed"), (1, "with a seed")):
+        add(f"| encounter rate {what} | {found['encounter_rate_alone'][k]:.4f} "
+            f"({counts['alone']['encounters'][k]}) | {found['encounter_rate_near'][k]:.4f} "
+            f"({counts['near']['encounters'][k]}) |")
+    for key, k, what in (("construction_factor", 1, "builds"), ("destruction_factor", 0, "takes")):
+        add(f"| {what}, observed / by the calibrated table | {found[key][0]:.2f} ({counts['alone']['changes'][k]} / "
+            f"{counts['alone']['changes_by_table'][k]:.1f}) | {found[key][1]:.2f} ({counts['near']['changes'][k]} / "
+            f"{counts['near']['changes_by_table'][k]:.1f}) |")
+    add(f"| lone drops per carrying robot-s | {found['lone_drop_rate_alone']:.5f} ({counts['alone']['lone_drops']}) "
+        f"| {found['lone_drop_rate_near']:.5f} ({counts['near']['lone_drops']}) |")
+    add("")
+    if shares:
+        add("The law against the share measured in every setting's 3D runs (it is fitted on the calibration setting "
+            "alone):")
+        add("")
+        add("| configuration | robots | surface (m^2) | measured | law |")
+        add("|---|---|---|---|---|")
+        for row in shares:
+            add(f"| `{row['name']}`{' (calibrated on)' if row['calibrated_on'] else ''} | {row['robots']} | "
+                f"{row['surface']:.2f} | {row['measured']:.3f} | {row['law']:.3f} |")
+        add("")

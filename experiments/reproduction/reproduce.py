@@ -45,7 +45,7 @@ def reproduce(figures: list[str], out: Path, replications: int | None = None, du
     """
     from experiments.reproduction import claims, figures as drawing, report, verdicts
     from experiments.reproduction.plan import load_plan
-    from experiments.reproduction.predictions import expected_errors, single_seed_sweep
+    from experiments.reproduction.predictions import expected_errors, interference_shares, single_seed_sweep
     from experiments.runner.macro import ModelSizes, describe, pfsm_model
     from experiments.runs import checked, pfsm_configuration
 
@@ -64,6 +64,8 @@ def reproduce(figures: list[str], out: Path, replications: int | None = None, du
         experiment = plan.experiments[name]
         if model_name == "pfsm-following":
             experiment = dataclasses.replace(experiment, pfsm={**experiment.pfsm, "time_step": "following"})
+        if model_name == "pfsm-interference":
+            experiment = dataclasses.replace(experiment, pfsm={**experiment.pfsm, "interference": True})
         source = str(plan.folder("3d", plan.calibrate_on)) if calibration else "paper tables"
         return pfsm_configuration(experiment, plan.folder(model_name, name), sizes, calibration, name=name,
                                   source=source, figure=False)
@@ -89,9 +91,10 @@ def reproduce(figures: list[str], out: Path, replications: int | None = None, du
     info["area_1"] = info["detection_area_m2"][0]
     sweep = single_seed_sweep(plan, sizes) if "fig13" in plan.figures else None
     expected = expected_errors(plan, sizes, calibration, curves)
+    shares = interference_shares(plan, sizes, calibration)
     path = out / "report.md"
     report.write(path, plan, curves, checked_claims, calibration.to_dict() if calibration else None, info, sweep,
-                 expected, command, time.perf_counter() - started, files, failures, notes)
+                 expected, command, time.perf_counter() - started, files, failures, notes, shares)
     return Reproduction(path, checked_claims, files, failures, time.perf_counter() - started)
 
 
@@ -100,15 +103,16 @@ def _run(plan, out: Path, sizes, pfsm, backend: str, jobs, address, progress, sh
     failures)."""
     from experiments import runner
     from experiments.reproduction.curves import load_curve
+    from experiments.reproduction.plan import MODELS
     from experiments.runner.macro import calibrate_from
     from experiments.runs import configuration_3d
 
     first = [configuration_3d(plan.experiments[n], plan.folder("3d", n), name=n) for n in plan.names("3d")]
     first += [pfsm(m, n) for m in ("pfsm", "pfsm-following") for n in plan.names(m)]
-    calibrated_names = plan.names("pfsm-calibrated")
+    calibrated_names = plan.names("pfsm-calibrated")  # those of pfsm-interference too
     for c in first:
         c.check_folder()
-    bar = runner.RunBar.for_tasks(runner.pending_tasks(first), progress, more_runs=len(calibrated_names))
+    bar = runner.RunBar.for_tasks(runner.pending_tasks(first), progress, more_runs=2 * len(calibrated_names))
     failures: list[str] = []
     try:
         outcome = runner.run(first, backend=backend, jobs=jobs, address=address, bar=bar, ship_code=ship_code)
@@ -128,6 +132,10 @@ def _run(plan, out: Path, sizes, pfsm, backend: str, jobs, address, progress, sh
         if calibration is not None:
             write_json(out / "calibration.json", calibration.to_dict())
             second = [pfsm("pfsm-calibrated", n, calibration) for n in calibrated_names]
+            if calibration.interference is not None:
+                second += [pfsm("pfsm-interference", n, calibration) for n in calibrated_names]
+            else:
+                notes.append("No PFSM with interference: " + calibration.details.get("interference_note", ""))
             outcome = runner.run(second, backend=backend, jobs=jobs, address=address, bar=bar, ship_code=ship_code)
             failures += outcome.failed
             if outcome.interrupted:
@@ -136,7 +144,7 @@ def _run(plan, out: Path, sizes, pfsm, backend: str, jobs, address, progress, sh
         bar.close()
 
     curves = {}
-    for model in ("3d", "pfsm", "pfsm-following", "pfsm-calibrated"):
+    for model in MODELS:
         for name in plan.names(model):
             folder = RunFolder(plan.folder(model, name))
             if folder.exists() and folder.metadata().get("status") == "finished":

@@ -13,6 +13,7 @@ the figure.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
@@ -25,7 +26,7 @@ from experiments.experiment import Experiment, PFSMOptions
 from experiments.records import (TIMESERIES_COLUMNS, RunFolder, as_json, damaged, digests, read_json, write_columns,
                                  write_json)
 from experiments.runner.simulator import Assembled, Stored, Task
-from pfsm import PFSM, Calibration, Geometry, Records, calibrate, paper_tables
+from pfsm import PFSM, Calibration, Geometry, Records, calibrate, interference, paper_tables
 
 MARKER = "pfsm.json"
 
@@ -43,6 +44,7 @@ class ModelSizes:
     robot_radius: float
     seed_radius: float
     detection_range: float
+    robot_reach: float  # centre to centre: a robot's front sensors notice another robot this close
 
     @classmethod
     def measure(cls, notice_threshold: int | None = None) -> "ModelSizes":
@@ -60,12 +62,12 @@ class ModelSizes:
         import mujoco
 
         from mjsim import assets
-        from mjsim.ir_bench import seed_notice_distance
+        from mjsim.ir_bench import robot_notice_reach, seed_notice_distance
 
         robot = mujoco.MjModel.from_xml_path(str(assets.ROBOT_XML))
         seed = mujoco.MjModel.from_xml_path(str(assets.SEED_XML))
         return {"robot_radius": float(robot.geom("body").size[0]), "seed_radius": float(seed.geom("seed").size[0]),
-                "detection_range": seed_notice_distance(threshold)}
+                "detection_range": seed_notice_distance(threshold), "robot_reach": robot_notice_reach(threshold)}
 
     def geometry(self, options: PFSMOptions) -> Geometry:
         return Geometry(seed_radius=self.seed_radius, robot_radius=self.robot_radius,
@@ -90,11 +92,14 @@ def read_calibration(path: str | Path) -> Calibration:
 
 
 def pfsm_model(experiment: Experiment, sizes: ModelSizes, calibration: Calibration | None = None) -> PFSM:
-    """The PFSM of ``experiment``: the paper's tables, or a calibration (given, or named in ``[pfsm]``)."""
+    """The PFSM of ``experiment``: the paper's tables, or a calibration (given, or named in ``[pfsm]``), its
+    constants taken at the experiment's interference with ``pfsm.interference`` (``pfsm.interference``)."""
     options = experiment.pfsm_options()
     if calibration is None and options.calibration is not None:
         calibration = read_calibration(options.calibration)
     if calibration is None:
+        if options.interference:
+            raise UserError("pfsm.interference needs a calibration measured in 3D runs of 2 robots or more")
         construction, destruction = paper_tables()
         rates = {"single_seed": options.single_seed}
     else:
@@ -102,6 +107,14 @@ def pfsm_model(experiment: Experiment, sizes: ModelSizes, calibration: Calibrati
         rates = {"encounter_rate": calibration.encounter_rate, "lone_drop_rate": calibration.lone_drop_rate}
         if options.single_seed:
             raise UserError("A calibrated PFSM takes its lone drops from the calibration; leave pfsm.single_seed out")
+        if options.interference:
+            if calibration.interference is None:
+                raise UserError("This calibration holds no interference ("
+                                + calibration.details.get("interference_note", "calibrated before it was measured")
+                                + "); calibrate again from 3D runs of 2 robots or more")
+            construction, destruction, encounter, lone = calibration.interference.adjust(
+                construction, destruction, experiment.robots, experiment.arena ** 2)
+            rates = {"encounter_rate": encounter, "lone_drop_rate": lone}
     return PFSM(robots=experiment.robots, seeds=experiment.seeds, arena=experiment.arena,
                 construction=construction, destruction=destruction, geometry=sizes.geometry(options),
                 speed=options.speed, time_step=options.time_step, **rates)
@@ -183,25 +196,38 @@ class PFSMRun:
         mine = as_json({"experiment": experiment.to_dict(), **self.description(experiment)})
         if {k: marker.get(k) for k in mine} != mine:
             return Stored([], [f"{path} is of another PFSM run; it runs again"])
+        if "pickups" not in marker.get("summary", {}):
+            return Stored([], [f"{path} was written by an older version; the PFSM runs again"])
         broken = damaged(folder.path, marker.get("files", {}))
         if broken:
             return Stored([], [f"{folder.path / broken[0]} is damaged; the PFSM runs again"])
         return Stored([None])
 
     def store(self, folder: RunFolder, task: Task, result: Records) -> None:
+        from experiments import plotting
+
         (folder.path / MARKER).unlink(missing_ok=True)
         save_pfsm(folder, result)
+        if self.figure:  # drawn from the records in hand; ``assemble`` draws it from the file where it is missing
+            series = {name: getattr(result, name) for name in TIMESERIES_COLUMNS[2:]}
+            plotting.run_figure(folder, task.experiment, (result.times, series), "pfsm")
         duration, replications = duration_and_replications(task.experiment)
+        final = result.mean_cluster_size[:, -1]
         summary = {"replications_done": replications, "sim_time_s": duration * replications,
-                   "final_mean_cluster_size_mean": _mean(result.mean_cluster_size[:, -1]),
-                   "final_largest_cluster_mean": _mean(result.largest_cluster[:, -1])}
+                   "duration_s": float(result.times[-1]),
+                   "final_mean_cluster_size_mean": _mean(final),
+                   "final_mean_cluster_size_sd": float(np.nanstd(final, ddof=1)) if np.isfinite(final).sum() > 1
+                   else None,
+                   "final_largest_cluster_mean": _mean(result.largest_cluster[:, -1]),
+                   "final_largest_cluster_max": int(result.largest_cluster[:, -1].max()),
+                   "pickups": int(result.pickups[:, -1].sum()), "drops": int(result.drops[:, -1].sum())}
         write_json(folder.path / MARKER, {"experiment": task.experiment.to_dict(), **self.description(task.experiment),
                                           "summary": summary, "files": digests(folder.path, ["timeseries.csv"])})
 
     def assemble(self, folder: RunFolder, experiment: Experiment) -> Assembled:
         from experiments import plotting
 
-        if self.figure:
+        if self.figure and not (folder.path / "mean_cluster_size.png").exists():
             plotting.run_figure(folder, experiment)
         return Assembled(self.summarise(folder, experiment))
 
@@ -261,4 +287,40 @@ def calibrate_from(source: RunFolder, sizes: ModelSizes, experiment: Experiment,
         raise UserError(f"Cannot calibrate from {source.path}: {error}")
     calibration.details["source"] = {"folder": str(source.path), "experiment": meta["experiment"],
                                      "replications": meta.get("replications_done")}
-    return calibration
+    if run_experiment.robots < 2:
+        calibration.details["interference_note"] = "a single robot: no interference to measure"
+        return calibration
+    try:  # optional: a folder without readable poses still calibrates the rest
+        found = interference.measure(interference_records(source, run_experiment), calibration.construction,
+                                     calibration.destruction, geometry, run_experiment.arena ** 2, sizes.robot_reach)
+    except (UserError, ValueError) as error:
+        calibration.details["interference_note"] = str(error).rstrip(".")
+        return calibration
+    return dataclasses.replace(calibration, interference=found)
+
+
+def interference_records(source: RunFolder, experiment: Experiment) -> list[interference.Replication]:
+    """Each finished replication of a 3D run folder as ``pfsm.interference`` reads it: the robots'
+    positions and whether each carries a seed, every second from its poses, with the clusters and the
+    seeds on the floor of its time series and its encounters."""
+    from experiments.records import last_at, read_poses
+    from experiments.runner.replication import replication_world
+
+    world, _, _ = replication_world(experiment, 0)
+    model = world.model
+    columns = [model.jnt_qposadr[model.body_jntadr[b]] for b in world.robot_body_ids]
+    series, encounters = source.table("timeseries.csv"), source.table("encounters.csv")
+    out = []
+    for r in source.done_replications():
+        poses = read_poses(source.replication_dir(r) / "poses.npz", experiment.robots, model.nq)
+        positions = np.stack([poses.qpos[:, [c, c + 1]] for c in columns], axis=1)
+        mine = series["replication"] == r
+        times = series["time_s"][mine]
+        rows = [last_at(times, t) for t in poses.times]
+        clusters = series["n_clusters"][mine][rows]
+        on_floor = experiment.seeds - series["carried"][mine][rows]
+        here = np.flatnonzero(encounters["replication"] == r)
+        events = [(float(encounters["time_s"][i]), int(encounters["robot"][i]), bool(encounters["carrying"][i]),
+                   int(encounters["cluster_size"][i]), str(encounters["outcome"][i])) for i in here]
+        out.append(interference.Replication(poses.times, positions, poses.carrying, clusters, on_floor, events))
+    return out
