@@ -40,7 +40,7 @@ from pathlib import Path
 from experiments import loading
 from experiments.errors import UserError
 from mjsim.clusters import DEFAULT_CLUSTER_DISTANCE
-from mjsim.simulation import SENSING_PERIOD  # records fall on whole sensing ticks
+from mjsim.units import SENSING_PERIOD  # records fall on whole sensing ticks
 
 SMALLEST_TIMESTEP = 1e-4  # s: 200 physics steps a sensing tick, a run that still ends
 

@@ -19,7 +19,7 @@ from pathlib import Path
 from experiments.errors import RunsFailed, UserError
 from experiments.experiment import Experiment, ExperimentError
 from experiments.records import RunFolder
-from experiments.runner import Configuration, Outcome, PFSMRun, ThreeD, run
+from experiments.runner import Configuration, Outcome, PFSMRun, run
 
 
 @dataclass(frozen=True)
@@ -35,18 +35,21 @@ class Run:
         return self.folder.metadata()
 
 
-def checked(experiment: Experiment) -> Experiment:
-    """``experiment`` validated, and its layout tried: the robots and seeds fit in the arena.
+def checked(experiment: Experiment, layout: bool = True) -> Experiment:
+    """``experiment`` validated, and with ``layout`` (for the 3D simulation; the PFSM's robots are points) its
+    layout tried: the robots and seeds fit in the arena.
 
     Raises:
       UserError: in one sentence.
     """
-    from mjsim.world import WorldConfig, WorldError, check_layout
-
     try:
         experiment = experiment.validated()
     except ExperimentError as error:
         raise UserError(str(error))
+    if not layout:
+        return experiment
+    from mjsim.world import WorldConfig, WorldError, check_layout
+
     try:
         check_layout(WorldConfig(arena=experiment.arena, robots=experiment.robots, seeds=experiment.seeds,
                                  timestep=experiment.timestep))
@@ -59,6 +62,8 @@ def configuration_3d(experiment: Experiment, out: Path, name: str = "", video: b
                      pictures: bool = True) -> Configuration:
     """The 3D configuration of ``experiment`` in ``out``, with its figure, and its pictures unless not
     ``pictures``."""
+    from experiments.runner import ThreeD
+
     return Configuration(name=name or Path(out).name, simulator=ThreeD(pictures=pictures, video=video),
                          experiment=experiment, folder=RunFolder(out))
 
@@ -104,10 +109,10 @@ def run_pfsm(experiment: Experiment, out: Path | str, calibration=None, source: 
     """Run the PFSM of ``experiment`` into ``out`` (see ``pfsm_configuration``), unless it is there.
 
     Raises:
-      UserError: for a bad experiment, a layout the 3D world refuses, or a folder that holds another run.
+      UserError: for a bad experiment, or a folder that holds another run.
       RunsFailed: when the run failed.
     """
-    experiment = checked(experiment)
+    experiment = checked(experiment, layout=False)
     configuration = pfsm_configuration(experiment, Path(out), sizes, calibration, source=source)
     outcome = run([configuration], backend=backend, jobs=jobs, address=address, progress=progress,
                   ship_code=ship_code)

@@ -26,12 +26,24 @@ import os
 # setting (osmesa, glfw) is kept.
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from mjsim.ir import IRModel  # noqa: E402
-from mjsim.khepera import Khepera  # noqa: E402
-from mjsim.render import ArenaView  # noqa: E402
-from mjsim.simulation import SENSING_PERIOD, SensedState, Simulation  # noqa: E402
-from mjsim.truth import WorldTruth  # noqa: E402
-from mjsim.world import World, WorldConfig, WorldError, build_world  # noqa: E402
+# The names below are loaded when first used (PEP 562), so that a light submodule (``mjsim.assets``, for
+# the model's version) does not load MuJoCo and the compiled sensors with it.
+_WHERE = {"IRModel": "mjsim.ir", "Khepera": "mjsim.khepera", "ArenaView": "mjsim.render",
+          "SENSING_PERIOD": "mjsim.simulation", "SensedState": "mjsim.simulation", "Simulation": "mjsim.simulation",
+          "WorldTruth": "mjsim.truth", "World": "mjsim.world", "WorldConfig": "mjsim.world",
+          "WorldError": "mjsim.world", "build_world": "mjsim.world"}
+__all__ = sorted(_WHERE)
 
-__all__ = ["ArenaView", "IRModel", "Khepera", "SENSING_PERIOD", "SensedState", "Simulation", "World",
-           "WorldConfig", "WorldError", "WorldTruth", "build_world"]
+
+def __getattr__(name: str):
+    if name not in _WHERE:
+        raise AttributeError(f"module 'mjsim' has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(_WHERE[name]), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_WHERE))

@@ -22,8 +22,8 @@ import numpy as np
 from mjsim import handoff
 from mjsim.ir import IRModel, IRSensors
 from mjsim.khepera import Khepera
+from mjsim.units import SENSING_PERIOD
 
-SENSING_PERIOD = 0.02  # s: the Khepera updates all 8 proximity values every 20 ms
 _NO_SENSORS = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
 
 

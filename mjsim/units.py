@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 from controllers.api import ARM_DOWN, MAX_SPEED, PULSES_PER_MM  # noqa: F401 (MAX_SPEED: for mjsim.khepera)
 
+SENSING_PERIOD = 0.02  # s: the Khepera updates all 8 proximity values every 20 ms
 SPEED_UNIT_PULSES_PER_S = 100.0  # 1 unit = 1 pulse per 10 ms
 ARM_DEGREES_PER_STEP = 0.784
 ARM_MIN = 0

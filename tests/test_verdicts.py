@@ -48,3 +48,24 @@ def test_the_verdict_words():
     assert verdicts.verdict(False, 0.02, 5) == "fails"
     assert verdicts.verdict(True, 0.6, 5) == "undecided at 5 replications"
     assert verdicts.verdict(None, None, 5) == "not checked"
+
+
+def test_the_conclusions_claims_rest_on_figures_9_and_10(tmp_path):
+    plan = load_plan(["fig9", "fig10"], tmp_path)
+    noise = [0.0, 0.02, -0.02, 0.01, -0.01]
+
+    def group(name: str, tau: float) -> Curve:
+        e = plan.experiments[name]
+        values = np.array([1 + (1.5 + n) * (1 - np.exp(-TIMES / tau)) for n in noise])
+        flat = np.ones_like(values)
+        return Curve(TIMES, values, robots=e.robots, seeds=e.seeds, largest=flat, clusters=flat)
+
+    names = list(dict.fromkeys(plan.figures["fig9"].runs + plan.figures["fig10"].runs))
+    alike = {("3d", n): group(n, 500.0) for n in names}
+    differ = {("3d", n): group(n, 200.0 * (1 + i)) for i, n in enumerate(names)}
+    for curves, holds in ((alike, False), (differ, True)):
+        found = {c.paper[:20]: c for c in claims.check_all(plan, curves) if c.section == "Conclusion"}
+        crucial, five = found["The number of robots"], found["Five replications of"]
+        assert crucial.results["3d"][0] is holds, crucial.results["3d"]
+        assert five.results["3d"][0] is True  # spreads of a few per cent
+        assert set(crucial.runs(plan)) == set(names)

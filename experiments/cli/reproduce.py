@@ -44,7 +44,7 @@ def handle(args) -> None:
           f"{done.report}, " + ", ".join(done.files))
     for claim in done.claims:
         verdicts = "; ".join(f"{m} {claim.verdict(m)}" for m in claim.results)
-        print(f"  {claim.figure}: {claim.paper[:70]}... {verdicts}")
+        print(f"  {claim.where}: {claim.paper[:70]}... {verdicts}")
     if done.failures:
         raise RunsFailed(f"{len(done.failures)} run(s) failed (listed above and in {done.report}); the figures "
                          f"and report are made from the others")

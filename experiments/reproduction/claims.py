@@ -1,4 +1,5 @@
-"""The paper's claims about its figures (section 3), each checked in every model by a stated criterion.
+"""The paper's claims about its figures (section 3) and its conclusion's (section 4), each checked in every
+model by a stated criterion.
 
 A claim about the paper's robots is checked in the 3D simulation, which stands for them, and also in the
 PFSM, where the paper says what it found there. Each check returns whether the claim holds (None when the
@@ -27,13 +28,26 @@ PFSMS_CHECKED = MODELS_CHECKED[1:]
 
 @dataclass
 class Claim:
-    figure: str
+    figure: str  # the figure whose runs it rests on
     paper: str  # what the paper says
     criterion: str
     results: dict = field(default_factory=dict)  # model -> (holds: bool | None, detail: str)
     expected: dict = field(default_factory=dict)  # model -> what the paper found there (True/False), if it says
     support: dict = field(default_factory=dict)  # model -> share of bootstrap resamples it holds in (verdicts)
     replications: dict = field(default_factory=dict)  # model -> the fewest replications of the runs it rests on
+    section: str = ""  # where the paper says it, when not beside its figure
+    also: tuple[str, ...] = ()  # other figures whose runs it rests on
+
+    @property
+    def where(self) -> str:
+        return self.section or f"Figure {self.figure[3:]}"
+
+    def runs(self, plan) -> list[str]:
+        """The experiment files of the figures it rests on."""
+        names = []
+        for figure in (self.figure, *self.also):
+            names += [*plan.figures[figure].runs, *plan.figures[figure].pfsm_only]
+        return list(dict.fromkeys(names))
 
     def verdict(self, model: str) -> str:
         """"holds", "fails", "undecided at N replications" or "not checked" (``verdicts``)."""
@@ -70,6 +84,8 @@ def check_all(plan: Plan, curves: dict) -> list[Claim]:
         claims.append(_superlinearity(plan, curves))
     if "fig13" in names:
         claims += _long(plan, curves)
+    if {"fig9", "fig10"} <= names:
+        claims += _conclusion(plan, curves)
     return claims
 
 
@@ -266,3 +282,49 @@ def _long(plan, curves) -> list[Claim]:
             stays.results["pfsm"] = (holds, f"F at 40 minutes {late[0]:.2f}, lowest {late.min():.2f} and highest "
                                             f"{late.max():.2f} after it, {late[-1]:.2f} at the end")
     return [saturate, one, days, stays]
+
+
+PAPER_ERROR_BOUND = 0.25  # "whose upper limit was set in these experiments to 25%"
+
+
+def _conclusion(plan, curves) -> list[Claim]:
+    """Section 4's statements that the runs can check."""
+    crucial = Claim("fig9", "The number of robots and the number of seeds play a crucial role in the evolution of "
+                    "the team fitness.",
+                    "among figure 9's groups (1 to 5 robots) and among figure 10's (10, 20, 40 seeds), some two "
+                    "differ by more than twice the standard error of their difference at some fixed time.",
+                    expected={"3d": True, "pfsm": True}, section="Conclusion", also=("fig10",))
+    five = Claim("fig9", "Five replications of each experiment keep the relative error under its upper limit of "
+                 "25 %.", f"with 5 replications or more, every configuration's relative error (the standard "
+                 f"error of the mean over its mean, the largest from 1 s on) at most {PAPER_ERROR_BOUND:.0%}.",
+                 expected={"3d": True}, section="Conclusion", also=tuple(f for f in plan.figures if f != "fig9"))
+    for model in MODELS_CHECKED:
+        families = [[curves.get((model, n)) for n in plan.figures[f].runs] for f in ("fig9", "fig10")]
+        if any(c is None for family in families for c in family):
+            crucial.results[model] = (None, "runs missing")
+        else:
+            details, found = [], 0
+            for family, what in zip(families, ("robots", "seeds")):
+                times = [t for t in plan.figures["fig9"].times if t <= min(c.times[-1] for c in family) + 1e-9]
+                worst, where = 0.0, ""
+                for i, a in enumerate(family):
+                    for b in family[i + 1:]:
+                        for t in times:
+                            gap = abs(a.at(t) - b.at(t)) / max(1e-9, math.hypot(_se(a, t), _se(b, t)))
+                            if gap > worst:
+                                label = (f"{a.robots} and {b.robots} robots" if what == "robots"
+                                         else f"{a.seeds} and {b.seeds} seeds")
+                                worst, where = gap, f"{label} at {t:.0f} s"
+                found += worst > 2
+                details.append(f"{what}: largest difference {worst:.1f} se ({where})")
+            crucial.results[model] = (found == 2, "; ".join(details))
+    runs = [(name, c) for (model, name), c in curves.items() if model == "3d" and c.replications >= 5]
+    if runs:
+        errors = {name: c.relative_error() for name, c in runs}
+        worst = max(errors, key=errors.get)
+        five.results["3d"] = (errors[worst] <= PAPER_ERROR_BOUND, f"largest {errors[worst]:.0%} ({worst}), over "
+                              f"{len(errors)} configurations")
+    else:
+        five.results["3d"] = (None, "no 3D configuration with 5 replications or more")
+    return [crucial, five]
+

@@ -273,12 +273,12 @@ def write(path: Path, plan: Plan, curves: dict[tuple[str, str], Curve], claims: 
         confident = [c for c in about_robots if c.verdict("3d") in ("holds", "fails")]
         add("Of the paper's findings on its robots, the 3D simulation " + (
             "supports with confidence: " + "; ".join(
-                f"figure {c.figure[3:]}, \"{c.paper.rstrip('.')}\" ({c.verdict('3d')}"
+                f"{c.where.lower()}, \"{c.paper.rstrip('.')}\" ({c.verdict('3d')}"
                 f"{_agreement(c, '3d')})" for c in confident) if confident else "decides none with confidence")
             + f"; {len(about_robots) - len(confident)} of {len(about_robots)} are undecided or not checked.")
         add("")
         for claim in claims:
-            add(f"**Figure {claim.figure[3:]}.** {claim.paper} *Criterion:* {claim.criterion}")
+            add(f"**{claim.where}.** {claim.paper} *Criterion:* {claim.criterion}")
             add("")
             for model, (_, detail) in claim.results.items():
                 add(f"- {MODEL_NAMES[model]}: {_verdict(claim, model)}{_agreement(claim, model)}. {detail}.")

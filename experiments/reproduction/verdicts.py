@@ -43,10 +43,8 @@ def support(plan, curves: dict, claims: list, resamples: int = RESAMPLES, seed: 
                     tally[model].append(bool(holds))
     for claim, tally in zip(claims, held):
         claim.support = {model: float(np.mean(v)) if v else None for model, v in tally.items()}
-        figure = plan.figures[claim.figure]
         for model in claim.results:
-            counts = [curves[(model, name)].replications for name in (*figure.runs, *figure.pfsm_only)
-                      if (model, name) in curves]
+            counts = [curves[(model, name)].replications for name in claim.runs(plan) if (model, name) in curves]
             claim.replications[model] = min(counts) if counts else None
 
 
@@ -55,7 +53,7 @@ def undecided_runs(plan, claims: list) -> list[str]:
     names = []
     for claim in claims:
         if claim.verdict("3d").startswith("undecided"):
-            names += [n for n in plan.figures[claim.figure].runs if n in plan.names("3d")]
+            names += [n for n in claim.runs(plan) if n in plan.names("3d")]
     return list(dict.fromkeys(names))
 
 

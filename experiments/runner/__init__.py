@@ -10,7 +10,17 @@ from experiments.runner.macro import PFSMRun
 from experiments.runner.progress import RunBar
 from experiments.runner.scheduler import Configuration, Outcome, pending_tasks, run
 from experiments.runner.simulator import Simulator, Task, execute
-from experiments.runner.three_d import ThreeD
 
 __all__ = ["Configuration", "Outcome", "PFSMRun", "RunBar", "Simulator", "Task", "ThreeD", "execute",
            "pending_tasks", "run"]
+
+
+def __getattr__(name: str):
+    """``ThreeD`` is loaded when first used: with it come MuJoCo and the 3D model, which a PFSM run does not
+    need (PEP 562)."""
+    if name != "ThreeD":
+        raise AttributeError(f"module 'experiments.runner' has no attribute {name!r}")
+    from experiments.runner.three_d import ThreeD
+
+    globals()["ThreeD"] = ThreeD
+    return ThreeD

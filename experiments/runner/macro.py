@@ -32,9 +32,11 @@ MARKER = "pfsm.json"
 
 
 def _size_sources() -> list:
-    from mjsim import assets, ir, ir_bench, raycast, world
+    """The files the measured sizes rest on, found without importing them (and MuJoCo with them)."""
+    from mjsim import assets
 
-    return [assets.ROBOT_XML, assets.SEED_XML] + [module.__file__ for module in (ir, ir_bench, raycast, world)]
+    here = Path(assets.__file__).parent
+    return [assets.ROBOT_XML, assets.SEED_XML] + [here / f"{name}.py" for name in ("ir", "ir_bench", "raycast", "world")]
 
 
 @dataclass(frozen=True)
