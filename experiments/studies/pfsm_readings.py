@@ -94,7 +94,7 @@ def study(folder: Path, replications: int | None = None) -> dict:
         checked = claims.check_all(plan, curves)
         verdicts.support(plan, curves, checked)
         table.append({"reading": label, "options": options,
-                      "claims": [{"figure": c.figure, "paper": c.paper, "verdict": c.verdict("pfsm"),
+                      "claims": [{"figure": c.figure, "where": c.where, "paper": c.paper, "verdict": c.verdict("pfsm"),
                                   "support": c.support.get("pfsm"), "expected": c.expected.get("pfsm"),
                                   "detail": c.results.get("pfsm", (None, ""))[1]}
                                  for c in checked if "pfsm" in c.results]})
@@ -129,7 +129,7 @@ def write(folder: Path, result: dict) -> Path:
             c = reading["claims"][i]
             share = "" if c["support"] is None else f" ({c['support']:.0%})"
             cells.append(c["verdict"] + share)
-        lines.append(f"| fig. {claim['figure'][3:]}: {claim['paper']}{paper} | " + " | ".join(cells) + " |")
+        lines.append(f"| {claim['where']}: {claim['paper']}{paper} | " + " | ".join(cells) + " |")
     best = max(readings, key=agreements)
     lines += ["", "Findings on the PFSM reproduced with confidence: " + ", ".join(
         f"{r['reading']} {agreements(r)}" for r in readings) + f". Best: {best['reading']}.", ""]
