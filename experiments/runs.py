@@ -35,24 +35,23 @@ class Run:
         return self.folder.metadata()
 
 
-def checked(experiment: Experiment, layout: bool = True) -> Experiment:
-    """``experiment`` validated, and with ``layout`` (for the 3D simulation; the PFSM's robots are points) its
-    layout tried: the robots and seeds fit in the arena.
+def checked(experiment: Experiment) -> Experiment:
+    """``experiment`` validated, and its layout tried: the robots and seeds fit in the arena (the PFSM's runs
+    are held to it too, so that one experiment reads the same in both simulators).
 
     Raises:
       UserError: in one sentence.
     """
+    from experiments.runner.macro import ModelSizes
+    from mjsim.layout import WorldConfig, WorldError, check_layout
+
     try:
         experiment = experiment.validated()
     except ExperimentError as error:
         raise UserError(str(error))
-    if not layout:
-        return experiment
-    from mjsim.world import WorldConfig, WorldError, check_layout
-
     try:
         check_layout(WorldConfig(arena=experiment.arena, robots=experiment.robots, seeds=experiment.seeds,
-                                 timestep=experiment.timestep))
+                                 timestep=experiment.timestep), ModelSizes.measure().seed_radius)
     except WorldError as error:
         raise UserError(str(error))
     return experiment
@@ -109,10 +108,10 @@ def run_pfsm(experiment: Experiment, out: Path | str, calibration=None, source: 
     """Run the PFSM of ``experiment`` into ``out`` (see ``pfsm_configuration``), unless it is there.
 
     Raises:
-      UserError: for a bad experiment, or a folder that holds another run.
+      UserError: for a bad experiment, a layout the 3D world refuses, or a folder that holds another run.
       RunsFailed: when the run failed.
     """
-    experiment = checked(experiment, layout=False)
+    experiment = checked(experiment)
     configuration = pfsm_configuration(experiment, Path(out), sizes, calibration, source=source)
     outcome = run([configuration], backend=backend, jobs=jobs, address=address, progress=progress,
                   ship_code=ship_code)

@@ -56,7 +56,7 @@ def handle(args) -> None:
     base = None
     if source is not None:
         base = Experiment.from_dict(source.metadata()["experiment"], f"{source.path}/run.json")
-    experiment = checked(_pfsm_overrides(experiment_from_args(args, base=base), args), layout=False)
+    experiment = checked(_pfsm_overrides(experiment_from_args(args, base=base), args))
     sizes = ModelSizes.measure()
     calibration, where = None, "paper tables"
     if source is not None:
