@@ -10,6 +10,7 @@ into the same folder keeps every finished run and does only what is missing.
 from __future__ import annotations
 
 import dataclasses
+import shutil
 import sys
 import time
 from dataclasses import dataclass
@@ -136,6 +137,11 @@ def _run(plan, out: Path, sizes, pfsm, backend: str, jobs, address, progress, sh
                 second += [pfsm("pfsm-interference", n, calibration) for n in calibrated_names]
             else:
                 notes.append("No PFSM with interference: " + calibration.details.get("interference_note", ""))
+            for configuration in second:  # the calibration moved (more 3D replications): its PFSMs run again
+                try:
+                    configuration.check_folder()
+                except UserError:
+                    shutil.rmtree(configuration.folder.path)
             outcome = runner.run(second, backend=backend, jobs=jobs, address=address, bar=bar, ship_code=ship_code)
             failures += outcome.failed
             if outcome.interrupted:
