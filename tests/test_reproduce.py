@@ -56,3 +56,30 @@ def test_a_tiny_reproduction_writes_its_figures_report_and_resumes(tmp_path):
     assert len(list(out.glob("3d/*/replications/2/timeseries.csv"))) == 3
     with pytest.raises(UserError, match="another experiment"):
         reproduce(["fig10"], out, replications=3, duration=30, progress=False)
+
+
+def test_a_calibration_that_moves_makes_its_pfsms_again(tmp_path, monkeypatch):
+    """More replications of the calibration setting give another calibration: the calibrated PFSMs' folders,
+    the reproduction's own, are made again rather than refused as another model's."""
+    import dataclasses
+
+    import numpy as np
+    from test_calibration import GEOMETRY, SURFACE, synthetic_record
+
+    from experiments.reproduction.reproduce import reproduce
+    from experiments.runner import macro
+    from pfsm import calibrate
+
+    encounters, occupancy = synthetic_record(np.random.default_rng(3))
+    base = calibrate(encounters, occupancy, GEOMETRY, SURFACE)
+    base.details["source"] = {"folder": "3d/reference", "replications": 2}
+    rates = iter([(0.07, 0.05), (0.09, 0.06)])
+    monkeypatch.setattr(macro, "calibrate_from",
+                        lambda *args, **kwargs: dataclasses.replace(base, encounter_rate=next(rates)))
+    out = tmp_path / "reproduce"
+    reproduce(["fig10"], out, replications=1, duration=20, progress=False)
+    first = json.loads((out / "pfsm-calibrated" / "reference" / "run.json").read_text())
+    reproduce(["fig10"], out, replications=1, duration=20, progress=False)
+    again = json.loads((out / "pfsm-calibrated" / "reference" / "run.json").read_text())
+    assert first["model"]["encounter_rate"] == [0.07, 0.05] and again["model"]["encounter_rate"] == [0.09, 0.06]
+    assert again["status"] == "finished"
