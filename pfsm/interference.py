@@ -51,7 +51,6 @@ class Interference:
     """
 
     distance: float  # m, centre to centre
-    kappa: float  # m^2: pi(N, S) = 1 - exp(-kappa (N - 1) / S)
     share: float  # pi measured in the calibration setting
     robots: int  # of the calibration setting
     surface: float  # m^2, of the calibration setting
@@ -64,12 +63,19 @@ class Interference:
     counts: dict  # what the estimates rest on
 
     def __post_init__(self):
-        values = [self.distance, self.kappa, self.share, self.surface, self.lone_alone, self.lone_near,
+        values = [self.distance, self.share, self.surface, self.lone_alone, self.lone_near,
                   *self.rate_alone, *self.rate_near, *self.construction_factor, *self.destruction_factor]
         if not all(isinstance(v, (int, float)) and math.isfinite(v) and v >= 0 for v in values):
             raise ValueError("an interference estimate is negative or not a finite number")
         if not 0 <= self.share < 1:
             raise ValueError(f"the share of robot-time near another robot must be below 1, not {self.share!r}")
+        if self.robots < 2:
+            raise ValueError(f"interference is measured among 2 robots or more, not {self.robots!r}")
+
+    @property
+    def kappa(self) -> float:
+        """m^2: the law's constant, from the calibration setting's share."""
+        return -math.log(1 - self.share) * self.surface / (self.robots - 1)
 
     def share_at(self, robots: int, surface: float) -> float:
         """pi(N, S): the expected share of a robot's time near another one, by the module's law."""
@@ -102,8 +108,7 @@ class Interference:
     def from_dict(cls, content: dict) -> "Interference":
         """What ``to_dict`` wrote. Raises KeyError, TypeError or ValueError for anything else."""
         pair = lambda key: tuple(float(v) for v in content[key])  # noqa: E731
-        return cls(distance=float(content["distance_m"]), kappa=float(content["kappa_m2"]),
-                   share=float(content["share_near"]), robots=int(content["robots"]),
+        return cls(distance=float(content["distance_m"]), share=float(content["share_near"]), robots=int(content["robots"]),
                    surface=float(content["surface_m2"]), rate_alone=pair("encounter_rate_alone"),
                    rate_near=pair("encounter_rate_near"), lone_alone=float(content["lone_drop_rate_alone"]),
                    lone_near=float(content["lone_drop_rate_near"]), construction_factor=pair("construction_factor"),
@@ -112,8 +117,8 @@ class Interference:
 
 def scaled(table: Table, factor: float) -> Table:
     """``table`` with every P(n) multiplied by ``factor`` (clipped to 1 where it is used)."""
-    return Table(name=table.name, given=tuple(g * factor for g in table.given),
-                 fit=InverseLinear(table.fit.a / factor, table.fit.b / factor) if factor > 0 else InverseLinear(math.inf, 0.0))
+    fit = InverseLinear(table.fit.a / factor, table.fit.b / factor) if factor > 0 else InverseLinear(math.inf, 0.0)
+    return Table(name=table.name, given=tuple(g * factor for g in table.given), fit=fit)
 
 
 def near_another(positions: np.ndarray, distance: float) -> np.ndarray:
@@ -154,7 +159,7 @@ def measure(replications: list[Replication], construction: Table, destruction: T
         raise ValueError("there are no replications to measure interference in")
     robots = replications[0].positions.shape[1]
     if robots < 2:
-        raise ValueError("a single robot has no other to interfere with: calibrate on a setting of 2 robots or more")
+        raise ValueError("a single robot has no other to interfere with")
     seconds = np.zeros((2, 2))  # [near][carrying] robot-seconds
     exposure = np.zeros((2, 2))  # the same, times the relative detection area
     events = np.zeros((2, 2))
@@ -173,8 +178,8 @@ def measure(replications: list[Replication], construction: Table, destruction: T
                 seconds[n, c] += step * np.count_nonzero(mask)
                 exposure[n, c] += step * float(np.sum(np.where(mask, area, 0.0)))
         for time_s, robot, carrying, size, outcome in rep.encounters:
-            i = min(len(rep.times) - 1, int(np.searchsorted(rep.times, time_s, side="right")) - 1)
-            n, c = int(near[max(i, 0), int(robot)]), int(bool(carrying))
+            i = max(0, int(np.searchsorted(rep.times, time_s, side="right")) - 1)  # the last pose at or before
+            n, c = int(near[i, int(robot)]), int(bool(carrying))
             if size == 0:
                 lone[n] += outcome == "built"
                 continue
@@ -192,7 +197,7 @@ def measure(replications: list[Replication], construction: Table, destruction: T
                       "changes_by_table": [float(predicted[n, 0]), float(predicted[n, 1])],
                       "lone_drops": int(lone[n])}
               for n, where in enumerate(("alone", "near"))}
-    return Interference(distance=distance, kappa=-math.log(1 - share) * surface / (robots - 1), share=share,
+    return Interference(distance=distance, share=share,
                         robots=robots, surface=surface, rate_alone=(float(rate[0, 0]), float(rate[0, 1])),
                         rate_near=(float(rate[1, 0]), float(rate[1, 1])),
                         lone_alone=float(lone[0] / seconds[0, 1]) if seconds[0, 1] else 0.0,

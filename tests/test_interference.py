@@ -65,7 +65,7 @@ def test_measure_refuses_a_single_robot_and_runs_where_no_robot_came_near():
 
 def test_adjust_mixes_alone_and_near_by_the_settings_share():
     construction, destruction = paper_tables()
-    found = Interference(distance=0.12, kappa=0.06, share=0.17, robots=3, surface=SURFACE,
+    found = Interference(distance=0.12, share=1 - math.exp(-0.06 * 2 / SURFACE), robots=3, surface=SURFACE,
                          rate_alone=(0.2, 0.2), rate_near=(0.1, 0.1), lone_alone=0.001, lone_near=0.01,
                          construction_factor=(1.1, 0.3), destruction_factor=(1.0, 0.5), counts={})
     c1, d1, rates1, lone1 = found.adjust(construction, destruction, 1, SURFACE)

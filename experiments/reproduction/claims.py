@@ -61,6 +61,11 @@ def _se(curve: Curve, t: float) -> float:
     return curve.at(t, curve.sd) / math.sqrt(max(1, curve.replications))
 
 
+def _in_se(a: Curve, b: Curve, t: float) -> float:
+    """a(t) - b(t) over the standard error of their difference."""
+    return (a.at(t) - b.at(t)) / max(1e-9, math.hypot(_se(a, t), _se(b, t)))
+
+
 def _by_robots(plan, curves, model: str, names) -> list[tuple[int, Curve]] | None:
     """(robots, curve) of each of the runs ``names`` in ``model``, or None when one is missing."""
     found = [(plan.experiments[n].robots, curves.get((model, n))) for n in names]
@@ -191,8 +196,7 @@ def _density(plan, curves) -> Claim:
         details, agree = [], 0
         for (a, b), name in zip(pairs, small):
             times = [t for t in figure.times if t <= min(a.times[-1], b.times[-1]) + 1e-9]
-            worst = max((abs(a.at(t) - b.at(t)) / max(1e-9, math.hypot(_se(a, t), _se(b, t))) for t in times),
-                        default=float("nan"))
+            worst = max((abs(_in_se(a, b, t)) for t in times), default=float("nan"))
             agree += worst <= 2
             details.append(f"{a.robots} vs {b.robots} robots: largest difference {worst:.1f} se")
         claim.results[model] = (agree == len(pairs), f"{agree} of {len(pairs)} pairs within the spread ("
@@ -223,7 +227,7 @@ def _superlinearity(plan, curves) -> Claim:
             for t in figure.times:
                 if t > team.times[-1] + 1e-9:
                     continue
-                excess = (team.at(t) - one.at(t)) / max(1e-9, math.hypot(_se(team, t), _se(one, t)))
+                excess = _in_se(team, one, t)
                 if excess > worst:
                     worst, where = excess, f"{k} robots at {t:.0f} s"
         ratios = ", ".join(f"{k} robots {c.per_teammate().at(figure.times[-1]) / max(1e-9, one.at(figure.times[-1])):.2f}"
@@ -310,7 +314,7 @@ def _conclusion(plan, curves) -> list[Claim]:
                 for i, a in enumerate(family):
                     for b in family[i + 1:]:
                         for t in times:
-                            gap = abs(a.at(t) - b.at(t)) / max(1e-9, math.hypot(_se(a, t), _se(b, t)))
+                            gap = abs(_in_se(a, b, t))
                             if gap > worst:
                                 label = (f"{a.robots} and {b.robots} robots" if what == "robots"
                                          else f"{a.seeds} and {b.seeds} seeds")

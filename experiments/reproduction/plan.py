@@ -27,9 +27,17 @@ PAPER = Path(__file__).resolve().parents[1] / "paper"
 FIGURES = ("fig9", "fig10", "fig11", "fig12", "fig13")
 MODELS = ("3d", "pfsm", "pfsm-following", "pfsm-calibrated", "pfsm-interference")
 CALIBRATED = ("pfsm-calibrated", "pfsm-interference")  # the models calibrated on the 3D runs
+#: What a model sets in an experiment's ``[pfsm]`` table beyond the plain PFSM's (``model_experiment``).
+PFSM_OPTIONS = {"pfsm-following": {"time_step": "following"}, "pfsm-interference": {"interference": True}}
 MODEL_NAMES = {"3d": "3D simulation", "pfsm": "PFSM, paper's tables", "pfsm-following":
                "PFSM, paper's tables, iterations following the clusters", "pfsm-calibrated": "PFSM, calibrated on 3D",
                "pfsm-interference": "PFSM, calibrated on 3D, with interference"}
+
+
+def model_experiment(model: str, experiment: Experiment) -> Experiment:
+    """``experiment`` as ``model`` runs it: its ``[pfsm]`` table with the model's options (``PFSM_OPTIONS``)."""
+    options = PFSM_OPTIONS.get(model)
+    return dataclasses.replace(experiment, pfsm={**experiment.pfsm, **options}) if options else experiment
 
 
 @dataclass(frozen=True)

@@ -7,6 +7,7 @@ import dataclasses
 
 import numpy as np
 
+from experiments.reproduction.plan import model_experiment
 from experiments.runner.macro import duration_and_replications, pfsm_model, simulate_pfsm
 
 EXPECTED_REPLICATIONS = 1000  # replications of the PFSM for its expected curve
@@ -37,7 +38,7 @@ def expected_errors(plan, sizes, calibration, curves) -> list[dict]:
         experiment = plan.experiments[name]
         end = float(three_d.times[-1])
         row = {"name": name, "calibrated_on": name == plan.calibrate_on}
-        interfering = dataclasses.replace(experiment, pfsm={**experiment.pfsm, "interference": True})
+        interfering = model_experiment("pfsm-interference", experiment)
         for label, model in (("paper", pfsm_model(experiment, sizes)),
                              ("calibrated", pfsm_model(experiment, sizes, calibration) if calibration else None),
                              ("interference", pfsm_model(interfering, sizes, calibration)

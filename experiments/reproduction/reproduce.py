@@ -45,7 +45,7 @@ def reproduce(figures: list[str], out: Path, replications: int | None = None, du
       KeyboardInterrupt: after keeping what finished.
     """
     from experiments.reproduction import claims, figures as drawing, report, verdicts
-    from experiments.reproduction.plan import load_plan
+    from experiments.reproduction.plan import load_plan, model_experiment
     from experiments.reproduction.predictions import expected_errors, interference_shares, single_seed_sweep
     from experiments.runner.macro import ModelSizes, describe, pfsm_model
     from experiments.runs import checked, pfsm_configuration
@@ -62,11 +62,7 @@ def reproduce(figures: list[str], out: Path, replications: int | None = None, du
     sizes = ModelSizes.measure()
 
     def pfsm(model_name: str, name: str, calibration=None):
-        experiment = plan.experiments[name]
-        if model_name == "pfsm-following":
-            experiment = dataclasses.replace(experiment, pfsm={**experiment.pfsm, "time_step": "following"})
-        if model_name == "pfsm-interference":
-            experiment = dataclasses.replace(experiment, pfsm={**experiment.pfsm, "interference": True})
+        experiment = model_experiment(model_name, plan.experiments[name])
         source = str(plan.folder("3d", plan.calibrate_on)) if calibration else "paper tables"
         return pfsm_configuration(experiment, plan.folder(model_name, name), sizes, calibration, name=name,
                                   source=source, figure=False)

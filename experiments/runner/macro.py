@@ -289,10 +289,7 @@ def calibrate_from(source: RunFolder, sizes: ModelSizes, experiment: Experiment,
         raise UserError(f"Cannot calibrate from {source.path}: {error}")
     calibration.details["source"] = {"folder": str(source.path), "experiment": meta["experiment"],
                                      "replications": meta.get("replications_done")}
-    if run_experiment.robots < 2:
-        calibration.details["interference_note"] = "a single robot: no interference to measure"
-        return calibration
-    try:  # optional: a folder without readable poses still calibrates the rest
+    try:  # optional: runs of one robot, or a folder without readable poses, still calibrate the rest
         found = interference.measure(interference_records(source, run_experiment), calibration.construction,
                                      calibration.destruction, geometry, run_experiment.arena ** 2, sizes.robot_reach)
     except (UserError, ValueError) as error:
