@@ -155,6 +155,13 @@ class Experiment:
     def pfsm_options(self) -> PFSMOptions:
         return PFSMOptions(**self.pfsm)
 
+    def replication_seeds(self) -> list:
+        """One ``numpy.random.SeedSequence`` a replication: child i of the experiment seed's, whatever the number
+        of replications."""
+        import numpy as np
+
+        return np.random.SeedSequence(self.seed).spawn(self.replications)
+
     def validated(self, base: Path | None = None) -> "Experiment":
         """This experiment checked, with the files it names resolved (relative to ``base``, default the
         current folder) and their digests in ``sources``.

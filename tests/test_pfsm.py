@@ -155,3 +155,20 @@ def test_no_seeds_records_nothing_but_time():
     records = model(seeds=0).simulate(10, 2, record_every=5)
     assert np.all(np.isnan(records.mean_cluster_size)) and np.all(records.pickups == 0)
     assert list(records.times) == [0, 5, 10]
+
+
+def test_the_pfsm_command_loads_no_mujoco_once_the_model_sizes_are_cached(tmp_path):
+    """A PFSM run's wall time is the PFSM's: importing MuJoCo (about 0.4 s) is not part of it."""
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "KHEPERA_CACHE": str(tmp_path / "cache")}
+    measure = "from experiments.runner.macro import ModelSizes; ModelSizes.measure()"
+    subprocess.run([sys.executable, "-c", measure], env=env, check=True, timeout=300)
+    run = ("import sys; from experiments.cli import main; "
+           f"sys.argv = ['khepera', 'pfsm', '--replications', '2', '--duration', '60', '--out', {str(tmp_path / 'out')!r}]; "
+           "main(); print('mujoco loaded:', 'mujoco' in sys.modules)")
+    done = subprocess.run([sys.executable, "-c", run], env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip().splitlines()[-1] == "mujoco loaded: False"

@@ -18,7 +18,8 @@ import numpy as np
 
 from experiments.diagnostics.common import parse_experiment, total_over_replications
 from experiments.experiment import Experiment
-from experiments.runner.replication import second_thread, replication_simulation
+from experiments.runner.backends import second_thread
+from experiments.runner.replication import replication_simulation
 from mjsim.clusters import measure, seed_centres
 from mjsim.simulation import SENSING_PERIOD
 

@@ -17,7 +17,8 @@ import sys
 from controllers.clustering import SEARCHING
 from experiments.diagnostics.common import parse_experiment
 from experiments.experiment import Experiment
-from experiments.runner.replication import second_thread, replication_simulation
+from experiments.runner.backends import second_thread
+from experiments.runner.replication import replication_simulation
 from mjsim.simulation import SENSING_PERIOD
 
 

@@ -19,7 +19,8 @@ import numpy as np
 
 from experiments.diagnostics.common import parse_experiment
 from experiments.experiment import Experiment
-from experiments.runner.replication import second_thread, replication_simulation
+from experiments.runner.backends import second_thread
+from experiments.runner.replication import replication_simulation
 from mjsim.clusters import held_up, seed_centres, seed_tilts
 from mjsim.simulation import SENSING_PERIOD
 

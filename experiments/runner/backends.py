@@ -27,6 +27,17 @@ def workers(backend: str, jobs: int | None, tasks: int) -> int:
     return max(1, min(tasks, jobs or os.cpu_count() or 1))
 
 
+def second_thread(jobs: int = 1) -> bool | str:
+    """How a replication among ``jobs`` running at once should use threads (``mjsim.Simulation``'s
+    ``threaded``): "auto" (a second thread where it is faster) when each can have a second core, else one."""
+    return "auto" if two_cores_each(jobs) else False
+
+
+def two_cores_each(tasks: int) -> bool:
+    """Whether ``tasks`` running at once on this machine could each have two cores."""
+    return 2 * tasks <= (os.cpu_count() or 1)
+
+
 def execute_all(backend: str, tasks, jobs: int, address: str | None, advance, finished,
                 ship_code: bool = False) -> None:
     if backend == "ray":
@@ -43,8 +54,6 @@ def _describe(error: BaseException) -> str:
 
 def _in_process(tasks, advance, finished) -> None:
     from experiments import runner
-    from experiments.runner.replication import second_thread
-
     for task in tasks:
         reported = [0.0]
 
@@ -97,7 +106,7 @@ def _guarded(task, key):
     """Run a task in a worker process; failures come back as text, so that any error crosses over.
 
     A replication takes a second thread while every task running could have two cores
-    (``replication.two_cores_each``), asked as it goes: so the last of a run's replications do not run on
+    (``two_cores_each``), asked as it goes: so the last of a run's replications do not run on
     one core beside idle ones.
     """
     from experiments import runner
@@ -118,8 +127,6 @@ def _guarded(task, key):
 
 
 def _two_cores_each(running) -> bool:
-    from experiments.runner.replication import two_cores_each
-
     return two_cores_each(running.value)
 
 

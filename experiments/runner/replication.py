@@ -98,22 +98,6 @@ class Replication:
                           tuple(self.behaviour_names))
 
 
-def second_thread(jobs: int = 1) -> bool | str:
-    """How a replication among ``jobs`` running at once should use threads (``mjsim.Simulation``'s
-    ``threaded``): "auto" (a second thread where it is faster) when each can have a second core, else one."""
-    return "auto" if two_cores_each(jobs) else False
-
-
-def two_cores_each(tasks: int) -> bool:
-    """Whether ``tasks`` running at once on this machine could each have two cores."""
-    return 2 * tasks <= (os.cpu_count() or 1)
-
-
-def replication_seeds(experiment: Experiment) -> list[np.random.SeedSequence]:
-    """Replication i's seed sequence is child i of the experiment's: it does not depend on how many there are."""
-    return np.random.SeedSequence(experiment.seed).spawn(experiment.replications)
-
-
 def replication_world(experiment: Experiment, index: int):
     """The world of replication ``index``, its generator, and one seed sequence per robot's controller."""
     world_seq, *robot_seqs = np.random.SeedSequence(experiment.seed).spawn(index + 1)[index].spawn(

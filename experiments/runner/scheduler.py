@@ -107,12 +107,10 @@ class Configuration:
                 and set(self.simulator.files(self.experiment)) <= set(files) and not damaged(self.folder.path, files))
 
     def metadata(self, backend: str, jobs: int) -> dict:
-        from experiments.runner.replication import replication_seeds
-
         content = {**self.description(), "name": self.name, **self.simulator.metadata(self.experiment)}
         content["random_seeds"] = {"experiment_seed": self.experiment.seed,
                                    "replication_spawn_keys": [list(s.spawn_key)
-                                                              for s in replication_seeds(self.experiment)]}
+                                                              for s in self.experiment.replication_seeds()]}
         content["versions"] = versions()
         content["machine"] = platform.platform()
         content["numerics"] = numerics()
