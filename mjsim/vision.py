@@ -6,8 +6,11 @@ renderer, or ``PlanScale`` for a photograph whose scale is given). It finds the 
 
 1. seed pixels by colour (wood: hue 15 to 70 degrees, saturated enough, bright enough), inside the arena;
 2. the robots' grippers by colour (the fingers dark red, the arm anodised blue): a seed that touches one in
-   the picture is *in a gripper*, in its fingers' grasp or under its arm, and is left out: a camera cannot
-   make it out well, nor tell a seed held up from one on the floor;
+   the picture is *at a gripper*, in its fingers' grasp or under its arm. A picture read alone leaves it
+   out; a tracker (``SeedTracker``) asks whether its top shows lit from above (``Sighting.top_lit``): a
+   seed standing on the floor turns its flat top to the light, a seed the arm holds up turns its shaded
+   side. At a gripper a seed an arm covers in part is found too, as a *piece* (too little of it shows to
+   find its core: step 3);
 3. each blob of seed pixels is split into seeds by the peaks of its distance transform (its local maxima
    at least ``CORE`` of a seed's radius from the blob's edge): touching seeds share a blob but not a peak,
    while peaks joined by a crest that stays high are one seed. A single peak is a standing seed seen from
@@ -19,6 +22,7 @@ renderer, or ``PlanScale`` for a photograph whose scale is given). It finds the 
 
 ``measure`` then applies the cluster rule of ``mjsim.clusters`` to the centres found. Seeds the camera
 cannot see (under a robot's arm, between its fingers) are not found: that is what a camera measures.
+``SeedTracker`` follows the seeds from picture to picture, as an experimenter watching a video counts them.
 """
 
 from __future__ import annotations
@@ -42,6 +46,8 @@ ARM_MIN_SATURATION = 0.35
 TOUCH_PX = 2  # a seed this close (pixels) to a gripper in the picture touches it
 LYING_ELONGATION = 3.0  # a core this much longer than wide is a seed lying on its side (its ridge is 9 mm long)
 STANDING_TOP, LYING_TOP = 0.025, 0.016  # m: the height of the top a camera above sees
+PIECE = 0.15  # of a seed's disc: the least of a seed an arm may leave in sight at a gripper and it still be found
+TOP_LIT_VALUE, TOP_LIT_SHARE = 0.85, 0.6  # a top lit from above: this share of a seed's wood at least this bright
 
 
 @dataclass(frozen=True)
@@ -91,6 +97,19 @@ class Seen:
     @property
     def mean_cluster_size(self) -> float:
         return len(self.seeds) / self.n_clusters if self.n_clusters else float("nan")
+
+
+@dataclass(frozen=True)
+class Sighting:
+    """A seed as one picture shows it (``detect_seeds``): the seed, whether it touches a gripper in the
+    picture, whether its top shows lit from above (most of its wood at least ``TOP_LIT_VALUE`` bright: a seed
+    standing on the floor; one held up shows its shaded side), and whether it is a piece (a seed at a gripper
+    that an arm or a finger covers so that no core of it shows)."""
+
+    seed: Seed
+    at_gripper: bool
+    top_lit: bool
+    piece: bool = False
 
 
 def _hsv(image: np.ndarray):
@@ -144,14 +163,14 @@ def find_seeds(image: np.ndarray, projection, half_side: float, seed_radius: flo
       half_side: half the arena's inner side, m; what lies outside is not looked at.
       seed_radius: m.
     """
-    found = detect_seeds(image, projection, half_side, seed_radius)
-    return [seed for seed, held in found if not held], sum(held for _, held in found)
+    found = [s for s in detect_seeds(image, projection, half_side, seed_radius) if not s.piece]
+    return [s.seed for s in found if not s.at_gripper], sum(s.at_gripper for s in found)
 
 
 def detect_seeds(image: np.ndarray, projection, half_side: float, seed_radius: float = 0.008
-                 ) -> list[tuple[Seed, bool]]:
-    """Every seed a top view shows, each with whether it touches a gripper in the picture (``find_seeds``
-    leaves those out; ``SeedTracker`` asks where they are)."""
+                 ) -> list[Sighting]:
+    """Every seed a top view shows (``find_seeds``' arguments), with what the picture tells of it: whether
+    it touches a gripper, whether its top shows lit, whether only a piece of it shows (``Sighting``)."""
     import cv2
 
     height, width = image.shape[:2]
@@ -163,19 +182,28 @@ def detect_seeds(image: np.ndarray, projection, half_side: float, seed_radius: f
     found = []
     for b in range(1, count):
         x, y, w, h, area = stats[b]
-        if area < CORE * radius_px ** 2:
+        if area < PIECE * math.pi * radius_px ** 2:
             continue
         x0, y0 = max(0, x - TOUCH_PX - 1), max(0, y - TOUCH_PX - 1)
         x1, y1 = min(width, x + w + TOUCH_PX + 1), min(height, y + h + TOUCH_PX + 1)
         blob = (blobs[y0:y1, x0:x1] == b).astype(np.uint8)
-        cores = _peaks(blob, radius_px)
-        for core, region in zip(cores, _seed_regions(blob, cores, radius_px)):
+        near, bright = near_gripper[y0:y1, x0:x1], value[y0:y1, x0:x1] >= TOP_LIT_VALUE
+        cores = _peaks(blob, radius_px) if area >= CORE * radius_px ** 2 else []
+        if cores:
+            parts = [(core, region, False) for core, region in zip(cores, _seed_regions(blob, cores, radius_px))]
+        elif np.count_nonzero(blob.astype(bool) & near) >= 3:  # a seed an arm covers all but a piece of
+            parts = [(blob > 0, blob > 0, True)]
+        else:
+            continue
+        for core, region, piece in parts:
             ys, xs = np.nonzero(core)
-            lying = _elongation(xs, ys) >= LYING_ELONGATION
+            lying = not piece and _elongation(xs, ys) >= LYING_ELONGATION
             u, v = xs.mean() + x0, ys.mean() + y0
-            held = np.count_nonzero(region & near_gripper[y0:y1, x0:x1]) >= 3  # in a grasp, or under an arm
+            at_gripper = np.count_nonzero(region & near) >= 3  # in a grasp, or under an arm
+            top_lit = np.mean(bright[region]) >= TOP_LIT_SHARE
             point = projection.to_plane(np.array([[u, v]]), LYING_TOP if lying else STANDING_TOP)[0]
-            found.append((Seed(float(point[0]), float(point[1]), bool(lying), (float(u), float(v))), bool(held)))
+            seed = Seed(float(point[0]), float(point[1]), bool(lying), (float(u), float(v)))
+            found.append(Sighting(seed, bool(at_gripper), bool(top_lit), piece))
     return found
 
 
@@ -263,7 +291,8 @@ def measure(image: np.ndarray, projection, half_side: float, distance: float = D
 
 
 FOLLOW = 2.0  # seed radii: a seed seen this near where one was last seen is that one
-STILL = 1.0  # seed radii: a seed in a gripper this near where one lay still lies there, in a grasp or under an arm
+STILL = 1.0  # seed radii: a seed at a gripper this near where one lay still lies there, in a grasp or under an arm
+SAME_PLACE = 1.5  # seed radii: no two seeds on the floor have their centres this near (two a seed's radius apart)
 FLOOR_TOLERANCE = 20  # levels of 255 in each channel from the floor's colour: a pixel that shows bare floor
 EMPTY_SHARE = 0.5  # of a seed's disc showing bare floor where a seed was last seen: it is gone from there
 
@@ -271,36 +300,58 @@ EMPTY_SHARE = 0.5  # of a seed's disc showing bare floor where a seed was last s
 class SeedTracker:
     """Seeds followed across the frames of one arena, as an experimenter watching a video counts them.
 
-    A seed seen on the floor in a frame is followed to the next: the seed seen nearest where it was (within
-    ``FOLLOW`` radii) is the same one. A seed not seen again is still counted where it was last seen while
-    something covers that place (a robot's body or arm); it is dropped when the place is seen empty (at least
-    ``EMPTY_SHARE`` of its disc shows the floor's colour: taken away, or pushed from there) or when it is seen
-    carried: a seed in a gripper counts only where a seed lay (within ``STILL`` radii), for a robot grasping
-    one or driving its arm over one, and one seen in a gripper anywhere else is held up or pushed along.
+    In each frame the seeds on the floor are those seen clear of any gripper, and those at a gripper whose
+    top shows lit from above (standing on the floor in a grasp, or just set down under an arm), a piece of
+    one included; two sightings in the same place (``SAME_PLACE``) are one seed. A seed counted in the last
+    frame is followed to this one: the seed seen nearest where it was (within ``FOLLOW`` radii) is the same
+    one. A seed not seen again is still counted where it was last seen while something covers that place (a
+    robot's body or arm); it is dropped when the place is seen empty (at least ``EMPTY_SHARE`` of its disc
+    shows the floor's colour: taken away, or pushed from there), when a seed seen in this frame stands in its
+    place, or when it is seen carried: a seed at a gripper whose top is not lit counts only where a seed lay
+    (within ``STILL`` radii), for a robot that tilts one in its grasp, and one seen anywhere else is held up.
+
+    Given how many seeds the arena holds (``seeds``, as the experimenter who laid them out knows), it never
+    counts more on the floor and carried than that: where it would, the seeds remembered nearest a seed seen
+    carried are dropped first (a robot that takes a seed covers the place where it lay).
 
     Args:
       half_side: half the arena's inner side, m.
       distance: the cluster rule's distance (``mjsim.clusters``), m.
       seed_radius: m.
+      seeds: the number of seeds in the arena, or None where it is not known.
     """
 
-    def __init__(self, half_side: float, distance: float = DEFAULT_CLUSTER_DISTANCE, seed_radius: float = 0.008):
-        self.half_side, self.distance, self.seed_radius = half_side, distance, seed_radius
+    def __init__(self, half_side: float, distance: float = DEFAULT_CLUSTER_DISTANCE, seed_radius: float = 0.008,
+                 seeds: int | None = None):
+        if seeds is not None and (isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 0):
+            raise ValueError(f"seeds must be a whole number of 0 or more, or None, not {seeds!r}")
+        self.half_side, self.distance, self.seed_radius, self.total = half_side, distance, seed_radius, seeds
         self.seeds: list[Seed] = []  # counted on the floor
 
     def update(self, image: np.ndarray, projection) -> Seen:
         """The seeds counted after the frame ``image`` (RGB, seen through ``projection``), and their clusters;
         ``Seen.remembered`` of them were not seen in it."""
         found = detect_seeds(image, projection, self.half_side, self.seed_radius)
-        free = [seed for seed, held in found if not held]
-        held = [seed for seed, held in found if held]
-        lost = _unpaired(self.seeds, free, FOLLOW * self.seed_radius)
+        same_place = SAME_PLACE * self.seed_radius
+        on_floor: list[Seed] = []
+        for sighting in sorted(found, key=lambda s: s.piece):  # a whole seed before a piece of one
+            if (not sighting.at_gripper or sighting.top_lit) and _clear_of(sighting.seed, on_floor, same_place):
+                on_floor.append(sighting.seed)
+        held = [s.seed for s in found if s.at_gripper and not s.top_lit]
+        lost = _unpaired(self.seeds, on_floor, FOLLOW * self.seed_radius)
         pairs = _pairs(lost, held, STILL * self.seed_radius)
         still = [lost[i] for i, _ in pairs]
         unseen = [seed for i, seed in enumerate(lost) if i not in dict(pairs)]
         held = [seed for j, seed in enumerate(held) if j not in {j for _, j in pairs}]
-        remembered = [seed for seed, gone in zip(unseen, self._seen_empty(image, projection, unseen)) if not gone]
-        counted = self.seeds = free + still + remembered
+        seen = on_floor + still
+        remembered = [seed for seed, gone in zip(unseen, self._seen_empty(image, projection, unseen))
+                      if not gone and _clear_of(seed, seen, same_place)]
+        excess = 0 if self.total is None else len(seen) + len(remembered) + len(held) - self.total
+        if excess > 0:
+            remembered.sort(key=lambda seed: min((math.hypot(seed.x - h.x, seed.y - h.y) for h in held),
+                                                 default=0.0))
+            remembered = remembered[excess:]
+        counted = self.seeds = seen + remembered
         xy = np.array([[s.x, s.y] for s in counted]).reshape(-1, 2)
         labels = cluster_labels(xy, self.distance) if len(counted) else np.zeros(0, int)
         return Seen(counted, labels, in_grippers=len(held), remembered=len(remembered) + len(still))
@@ -339,6 +390,11 @@ def _pairs(last: list[Seed], now: list[Seed], gate: float) -> list[tuple[int, in
             used_last.add(i)
             used_now.add(j)
     return pairs
+
+
+def _clear_of(seed: Seed, others: list[Seed], gap: float) -> bool:
+    """Whether ``seed`` is more than ``gap`` (m) from each of ``others``."""
+    return all(math.hypot(seed.x - o.x, seed.y - o.y) > gap for o in others)
 
 
 def _unpaired(last: list[Seed], now: list[Seed], gate: float) -> list[Seed]:

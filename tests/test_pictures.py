@@ -235,3 +235,56 @@ def test_a_seed_a_robot_covers_is_counted_where_it_was_seen_until_its_place_show
         assert len(seen.seeds) == 2 and seen.remembered == 0  # the old place seen empty, the seed seen anew
     finally:
         camera.close()
+
+
+def test_a_seed_just_set_down_under_the_arm_is_counted_by_its_lit_top():
+    from experiments.studies.grip_creep import grip_a_seed
+
+    world, sim = grip_a_seed(np.random.default_rng(0), 0.0, 0.0, 0.0)
+    robot = sim.robots[0]
+    tracker = vision.SeedTracker(world.half_side)
+    camera = render.ArenaView(world, "top", size=(1280, 1280))
+    try:
+        assert seed_centres(world)[0, 2] > 0.02 and len(tracker.update(camera.render(), camera.camera()).seeds) == 0
+        robot.set_arm_position(255)  # set it down, and let go: it stands under the arm
+        sim.run(1.5)
+        robot.set_fingers(False)
+        sim.run(0.5)
+        assert seed_centres(world)[0, 2] < 0.02
+        image = camera.render()
+        assert len(vision.measure(image, camera.camera(), world.half_side).seeds) == 0  # at a gripper: left out
+        seen = tracker.update(image, camera.camera())
+        assert len(seen.seeds) == 1
+        assert np.hypot(seen.seeds[0].x - seed_centres(world)[0, 0], seen.seeds[0].y - seed_centres(world)[0, 1]) < 0.008
+    finally:
+        camera.close()
+
+
+@pytest.mark.parametrize("known", [None, 1])
+def test_a_tracker_told_the_number_of_seeds_drops_the_place_of_one_seen_carried(known):
+    import cv2
+
+    scale = vision.PlanScale(metres_per_pixel=0.001, centre_pixel=(400.0, 300.0))
+
+    def pixel(x, y):
+        u, v = scale.project(np.array([[x, y, 0.0]]))[0]
+        return int(round(u)), int(round(v))
+
+    floor = np.full((600, 800, 3), 140, np.uint8)
+    before = floor.copy()
+    cv2.circle(before, pixel(0.0, 0.0), 8, (230, 180, 110), -1)  # a seed standing in the open, its top lit
+    after = floor.copy()
+    cv2.circle(after, pixel(0.0, 0.0), 28, (90, 90, 95), -1)  # a robot's body over where it lay
+    cv2.rectangle(after, pixel(0.1, 0.012), pixel(0.104, -0.012), (40, 70, 160), -1)  # an arm elsewhere...
+    cv2.circle(after, pixel(0.094, 0.0), 8, (150, 110, 60), -1)  # ...holding a seed up: its shaded side
+    tracker = vision.SeedTracker(half_side=0.29, seeds=known)
+    assert len(tracker.update(before, scale).seeds) == 1
+    seen = tracker.update(after, scale)
+    assert seen.in_grippers == 1
+    assert len(seen.seeds) == (1 if known is None else 0)  # remembered under the robot, unless that makes two
+
+
+@pytest.mark.parametrize("seeds", [-1, 2.5, True])
+def test_a_tracker_refuses_a_number_of_seeds_that_is_none(seeds):
+    with pytest.raises(ValueError, match="seeds must be"):
+        vision.SeedTracker(half_side=0.4, seeds=seeds)

@@ -11,9 +11,9 @@ same moment:
   under the arm, where a picture cannot tell it from a seed held up;
 - ``mean_cluster_size``: the ground truth's, from ``timeseries.csv``.
 
-By default the seeds are followed from moment to moment (``mjsim.vision.SeedTracker``): a seed hidden by a
-robot is counted where it was last seen, and the vision is right at a moment when it counts every seed on the
-floor, hidden or not. With ``track=False`` (``--per-frame``) each picture is read alone, and the vision is
+By default the seeds are followed from moment to moment (``mjsim.vision.SeedTracker``, told how many seeds the
+experiment laid out): a seed hidden by a robot is counted where it was last seen, and the vision is right at a
+moment when it counts every seed on the floor, hidden or not. With ``track=False`` (``--per-frame``) each picture is read alone, and the vision is
 right when it sees as many seeds as lie on the floor and are not hidden. Its mean
 cluster size is compared with the ground truth's twice: with all the seeds on the floor (``timeseries.csv``),
 which a picture alone cannot match while a robot covers a seed, and with the seeds it can see (the ground truth's
@@ -121,7 +121,8 @@ def measure_run(path: Path, every: float = 10.0, progress: bool | None = None, t
             record = RunRecord.open(path, replication)
             world = record.world
             view = open_view(world, "top", size=SIZE)
-            tracker = vision.SeedTracker(world.half_side, record.experiment.cluster_distance, world.seed_radius)
+            tracker = vision.SeedTracker(world.half_side, record.experiment.cluster_distance, world.seed_radius,
+                                         world.config.seeds)
             try:
                 for t in times:
                     qpos = record.qpos(t)
