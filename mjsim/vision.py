@@ -10,7 +10,7 @@ renderer, or ``PlanScale`` for a photograph whose scale is given). It finds the 
    out; a tracker (``SeedTracker``) asks whether its top shows lit from above (``Sighting.top_lit``): a
    seed standing on the floor turns its flat top to the light, a seed the arm holds up turns its shaded
    side. At a gripper a seed an arm covers in part is found too, as a *piece* (too little of it shows to
-   find its core: step 3);
+   find its core: step 3), the lit pieces an arm cuts its top into taken together;
 3. each blob of seed pixels is split into seeds by the peaks of its distance transform (its local maxima
    at least ``CORE`` of a seed's radius from the blob's edge): touching seeds share a blob but not a peak,
    while peaks joined by a crest that stays high are one seed. A single peak is a standing seed seen from
@@ -47,6 +47,7 @@ TOUCH_PX = 2  # a seed this close (pixels) to a gripper in the picture touches i
 LYING_ELONGATION = 3.0  # a core this much longer than wide is a seed lying on its side (its ridge is 9 mm long)
 STANDING_TOP, LYING_TOP = 0.025, 0.016  # m: the height of the top a camera above sees
 PIECE = 0.15  # of a seed's disc: the least of a seed an arm may leave in sight at a gripper and it still be found
+SPECK = 0.03  # of a seed's disc: wood smaller than this is no seed, nor a piece of one
 TOP_LIT_VALUE, TOP_LIT_SHARE = 0.85, 0.6  # a top lit from above: this share of a seed's wood at least this bright
 
 
@@ -179,32 +180,75 @@ def detect_seeds(image: np.ndarray, projection, half_side: float, seed_radius: f
     near_gripper = touching(gripper_pixels(hue, saturation, value))
     radius_px = _radius_px(projection, seed_radius)
     count, blobs, stats, _ = cv2.connectedComponentsWithStats(wood.astype(np.uint8), connectivity=8)
-    found = []
+    disc = math.pi * radius_px ** 2
+    found, pieces = [], []
     for b in range(1, count):
         x, y, w, h, area = stats[b]
-        if area < PIECE * math.pi * radius_px ** 2:
+        if area < SPECK * disc:
             continue
         x0, y0 = max(0, x - TOUCH_PX - 1), max(0, y - TOUCH_PX - 1)
         x1, y1 = min(width, x + w + TOUCH_PX + 1), min(height, y + h + TOUCH_PX + 1)
         blob = (blobs[y0:y1, x0:x1] == b).astype(np.uint8)
         near, bright = near_gripper[y0:y1, x0:x1], value[y0:y1, x0:x1] >= TOP_LIT_VALUE
         cores = _peaks(blob, radius_px) if area >= CORE * radius_px ** 2 else []
-        if cores:
-            parts = [(core, region, False) for core, region in zip(cores, _seed_regions(blob, cores, radius_px))]
-        elif np.count_nonzero(blob.astype(bool) & near) >= 3:  # a seed an arm covers all but a piece of
-            parts = [(blob > 0, blob > 0, True)]
-        else:
+        if not cores:
+            if np.count_nonzero(blob.astype(bool) & near) >= 3:  # a piece of a seed an arm covers
+                ys, xs = np.nonzero(blob)
+                pieces.append(_Piece(len(xs), xs.sum() + x0 * len(xs), ys.sum() + y0 * len(xs),
+                                     np.count_nonzero(bright[ys, xs])))
             continue
-        for core, region, piece in parts:
+        for core, region in zip(cores, _seed_regions(blob, cores, radius_px)):
             ys, xs = np.nonzero(core)
-            lying = not piece and _elongation(xs, ys) >= LYING_ELONGATION
+            lying = _elongation(xs, ys) >= LYING_ELONGATION
             u, v = xs.mean() + x0, ys.mean() + y0
             at_gripper = np.count_nonzero(region & near) >= 3  # in a grasp, or under an arm
             top_lit = np.mean(bright[region]) >= TOP_LIT_SHARE
             point = projection.to_plane(np.array([[u, v]]), LYING_TOP if lying else STANDING_TOP)[0]
             seed = Seed(float(point[0]), float(point[1]), bool(lying), (float(u), float(v)))
-            found.append(Sighting(seed, bool(at_gripper), bool(top_lit), piece))
+            found.append(Sighting(seed, bool(at_gripper), bool(top_lit)))
+    lit = [piece.bright >= TOP_LIT_SHARE * piece.pixels for piece in pieces]
+    for top_lit in (True, False):  # a seed's top cut in two by an arm; its shaded side is no part of its top
+        for piece in _joined([p for p, is_lit in zip(pieces, lit) if is_lit == top_lit], 2 * radius_px):
+            if piece.pixels >= PIECE * disc:
+                u, v = piece.u / piece.pixels, piece.v / piece.pixels
+                point = projection.to_plane(np.array([[u, v]]), STANDING_TOP)[0]
+                seed = Seed(float(point[0]), float(point[1]), False, (float(u), float(v)))
+                found.append(Sighting(seed, True, top_lit, piece=True))
     return found
+
+
+@dataclass(frozen=True)
+class _Piece:
+    """Wood at a gripper with no core: its pixels, the sums of their columns and rows, how many are bright."""
+
+    pixels: int
+    u: float
+    v: float
+    bright: int
+
+
+def _joined(pieces: list[_Piece], reach: float) -> list[_Piece]:
+    """``pieces`` with those whose centroids are within ``reach`` pixels of each other made one: the pieces an
+    arm cuts one seed into, on either side of it."""
+    groups = [[piece] for piece in pieces]
+    merged = True
+    while merged:
+        merged = False
+        for i in range(len(groups)):
+            for j in range(i + 1, len(groups)):
+                a, b = _sum(groups[i]), _sum(groups[j])
+                if math.hypot(a.u / a.pixels - b.u / b.pixels, a.v / a.pixels - b.v / b.pixels) <= reach:
+                    groups[i] += groups.pop(j)
+                    merged = True
+                    break
+            if merged:
+                break
+    return [_sum(group) for group in groups]
+
+
+def _sum(pieces: list[_Piece]) -> _Piece:
+    return _Piece(sum(p.pixels for p in pieces), sum(p.u for p in pieces), sum(p.v for p in pieces),
+                  sum(p.bright for p in pieces))
 
 
 def _radius_px(projection, seed_radius: float) -> float:
@@ -337,7 +381,7 @@ class SeedTracker:
         for sighting in sorted(found, key=lambda s: s.piece):  # a whole seed before a piece of one
             if (not sighting.at_gripper or sighting.top_lit) and _clear_of(sighting.seed, on_floor, same_place):
                 on_floor.append(sighting.seed)
-        held = [s.seed for s in found if s.at_gripper and not s.top_lit]
+        held = [s.seed for s in found if s.at_gripper and not s.top_lit and not s.piece]  # a dark piece tells nothing
         lost = _unpaired(self.seeds, on_floor, FOLLOW * self.seed_radius)
         pairs = _pairs(lost, held, STILL * self.seed_radius)
         still = [lost[i] for i, _ in pairs]

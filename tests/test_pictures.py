@@ -288,3 +288,16 @@ def test_a_tracker_told_the_number_of_seeds_drops_the_place_of_one_seen_carried(
 def test_a_tracker_refuses_a_number_of_seeds_that_is_none(seeds):
     with pytest.raises(ValueError, match="seeds must be"):
         vision.SeedTracker(half_side=0.4, seeds=seeds)
+
+
+def test_the_two_pieces_an_arm_leaves_of_a_seed_set_down_under_it_are_one_seed():
+    import cv2
+
+    scale = vision.PlanScale(metres_per_pixel=0.001, centre_pixel=(400.0, 300.0))
+    image = np.full((600, 800, 3), 140, np.uint8)
+    cv2.circle(image, (400, 300), 8, (230, 180, 110), -1)  # a standing seed, its top lit...
+    image[270:330, 395:406] = (40, 70, 160)  # ...under an arm 11 mm wide: two slivers, each too small alone
+    assert len(vision.measure(image, scale, half_side=0.29).seeds) == 0  # at a gripper: a picture alone leaves it
+    seen = vision.SeedTracker(half_side=0.29).update(image, scale)
+    assert len(seen.seeds) == 1
+    assert abs(seen.seeds[0].x) < 0.002 and abs(seen.seeds[0].y) < 0.002
