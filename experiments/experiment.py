@@ -61,7 +61,9 @@ class PFSMOptions:
     speed: float = 0.08  # m/s, the robots' mean speed (the paper)
     detection_range: float | None = None  # m from the body; None: measured with the 3D model's IR sensors
     seed_spacing: float | None = None  # m between the centres of neighbours in a cluster; None: touching
-    area_law: str = "row"  # a cluster's detection area: "row" grows with its seeds, "disc" one per cluster
+    area_law: str = "row"  # a cluster's detection area: "row" grows with its seeds, "disc" one per cluster,
+    #                        "sweep" met on the path an iteration stands for (pfsm.geometry)
+    robot_radius: float | None = None  # m; None: the 3D model's; 0: the robot taken as a point
     calibration: str | None = None  # a calibration.json (relative to the experiment file); None: the paper's
     interference: bool = False  # a calibrated PFSM's constants taken at this setting's interference
 
@@ -75,10 +77,17 @@ class PFSMOptions:
         if isinstance(self.single_seed, bool) or not isinstance(self.single_seed, (int, float)) \
                 or not 0 <= self.single_seed <= 1:
             raise ExperimentError(f"'pfsm.single_seed' must be a probability from 0 to 1, not {self.single_seed!r}.")
-        if self.area_law not in ("row", "disc"):
-            raise ExperimentError(f"'pfsm.area_law' must be 'row' or 'disc', not {self.area_law!r}.")
+        if self.area_law not in ("row", "disc", "sweep"):
+            raise ExperimentError(f"'pfsm.area_law' must be 'row', 'disc' or 'sweep', not {self.area_law!r}.")
         if self.time_step not in ("initial", "following"):
             raise ExperimentError(f"'pfsm.time_step' must be 'initial' or 'following', not {self.time_step!r}.")
+        if self.area_law == "sweep" and self.time_step != "initial":
+            raise ExperimentError("'pfsm.area_law' 'sweep' takes the path of the iteration at the start; "
+                                  "leave 'pfsm.time_step' at 'initial'.")
+        if self.robot_radius is not None and (isinstance(self.robot_radius, bool)
+                                              or not isinstance(self.robot_radius, (int, float))
+                                              or not math.isfinite(self.robot_radius) or self.robot_radius < 0):
+            raise ExperimentError(f"'pfsm.robot_radius' must be a length of 0 m or more, not {self.robot_radius!r}.")
         _positive(self.speed, "pfsm.speed")
         for name in ("detection_range", "seed_spacing"):
             value = getattr(self, name)

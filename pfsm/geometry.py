@@ -19,8 +19,18 @@ The sizes come in as parameters: ``khepera pfsm`` reads the radii from the MJCF 
 the 3D model's IR sensors (``mjsim.ir_bench.seed_notice_distance``). Because a(n) is linear in n, the
 total area of all clusters depends only on how many clusters there are and how many seeds lie in them.
 
-The paper does not say which law it used. ``area_law="disc"`` is the other reading it allows: a fixed area
-per cluster, a(n) = pi R^2 whatever its size (a cluster seen as a point).
+The paper does not say which law it used. The other readings it allows:
+
+- ``area_law="disc"``: a fixed area per cluster, a(n) = pi R^2 whatever its size (a cluster seen as a point);
+- ``area_law="sweep"``: the robot does not land at a random place but drives a distance d in a random
+  direction during an iteration (``sweep``), and finds the cluster if its path passes within R of a seed.
+  The points it may start from make the stadium swept along the path: by Cauchy's formula for the mean
+  width of a convex shape (its perimeter over pi), on average over the directions
+
+      a(n) = pi R^2 + 2 R (n - 1) s + d (2 pi R + 2 (n - 1) s) / pi,
+
+  with s the seed spacing: a long row is met more often side-on than a short one;
+- ``robot_radius = 0``, with any law: the robot taken as a point, R = ``detection_range`` + ``seed_radius``.
 """
 
 from __future__ import annotations
@@ -31,7 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 
 
-AREA_LAWS = ("row", "disc")
+AREA_LAWS = ("row", "disc", "sweep")
 
 
 @dataclass(frozen=True)
@@ -42,7 +52,8 @@ class Geometry:
     robot_radius: float
     detection_range: float
     seed_spacing: float | None = None  # centre to centre along an array; None: seeds touching
-    area_law: str = "row"  # "row": a(n) grows with n; "disc": pi R^2 for every size
+    area_law: str = "row"  # "row": a(n) grows with n; "disc": pi R^2 for every size; "sweep": met on a path
+    sweep: float = 0.0  # the path an iteration stands for under "sweep", m
 
     def __post_init__(self):
         for name in ("seed_radius", "robot_radius", "detection_range"):
@@ -53,6 +64,9 @@ class Geometry:
             raise ValueError(f"seed_spacing must be a positive length, not {self.seed_spacing!r}")
         if self.area_law not in AREA_LAWS:
             raise ValueError(f"area_law must be one of {', '.join(AREA_LAWS)}, not {self.area_law!r}")
+        if not (math.isfinite(self.sweep) and self.sweep >= 0) or (self.sweep > 0) != (self.area_law == "sweep"):
+            raise ValueError(f"sweep must be a positive length with area_law 'sweep', and 0 with any other law, "
+                             f"not {self.sweep!r}")
 
     @property
     def spacing(self) -> float:
@@ -68,7 +82,8 @@ class Geometry:
         n = np.asarray(n, float)
         if self.area_law == "disc":
             return np.where(n >= 1, math.pi * self.reach ** 2, 0.0)
-        area = math.pi * self.reach ** 2 + 2 * self.reach * (n - 1) * self.spacing
+        area = math.pi * self.reach ** 2 + 2 * self.reach * (n - 1) * self.spacing \
+            + self.sweep * (2 * math.pi * self.reach + 2 * (n - 1) * self.spacing) / math.pi
         return np.where(n >= 1, area, 0.0)
 
     def total_area(self, clusters, seeds_in_clusters) -> np.ndarray:
@@ -77,10 +92,10 @@ class Geometry:
         seeds = np.asarray(seeds_in_clusters, float)
         if self.area_law == "disc":
             return clusters * math.pi * self.reach ** 2 + 0.0 * seeds
-        return clusters * (math.pi * self.reach ** 2 - 2 * self.reach * self.spacing) \
-            + seeds * 2 * self.reach * self.spacing
+        per_seed = 2 * self.spacing * (self.reach + self.sweep / math.pi)
+        return clusters * (math.pi * self.reach ** 2 + 2 * self.sweep * self.reach - per_seed) + seeds * per_seed
 
     def to_dict(self) -> dict:
         return {"seed_radius": self.seed_radius, "robot_radius": self.robot_radius,
                 "detection_range": self.detection_range, "seed_spacing": self.spacing, "reach": self.reach,
-                "area_law": self.area_law}
+                "area_law": self.area_law, **({"sweep": self.sweep} if self.area_law == "sweep" else {})}

@@ -14,6 +14,7 @@ the figure.
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
@@ -71,11 +72,14 @@ class ModelSizes:
         return {"robot_radius": float(robot.geom("body").size[0]), "seed_radius": float(seed.geom("seed").size[0]),
                 "detection_range": seed_notice_distance(threshold), "robot_reach": robot_notice_reach(threshold)}
 
-    def geometry(self, options: PFSMOptions) -> Geometry:
-        return Geometry(seed_radius=self.seed_radius, robot_radius=self.robot_radius,
+    def geometry(self, options: PFSMOptions, sweep: float = 0.0) -> Geometry:
+        """The detection areas' sizes, the options' where they give them; ``sweep`` (m) with area law "sweep"."""
+        return Geometry(seed_radius=self.seed_radius,
+                        robot_radius=self.robot_radius if options.robot_radius is None else options.robot_radius,
                         detection_range=self.detection_range if options.detection_range is None
                         else options.detection_range,
-                        seed_spacing=options.seed_spacing, area_law=options.area_law)
+                        seed_spacing=options.seed_spacing, area_law=options.area_law,
+                        sweep=sweep if options.area_law == "sweep" else 0.0)
 
 
 def read_calibration(path: str | Path) -> Calibration:
@@ -117,8 +121,10 @@ def pfsm_model(experiment: Experiment, sizes: ModelSizes, calibration: Calibrati
             construction, destruction, encounter, lone = calibration.interference.adjust(
                 construction, destruction, experiment.robots, experiment.arena ** 2)
             rates = {"encounter_rate": encounter, "lone_drop_rate": lone}
+    # the path of an iteration: its time at the start (PFSM.iteration_time) at the robots' speed
+    sweep = math.sqrt(experiment.arena ** 2 / max(1, experiment.seeds)) / 2
     return PFSM(robots=experiment.robots, seeds=experiment.seeds, arena=experiment.arena,
-                construction=construction, destruction=destruction, geometry=sizes.geometry(options),
+                construction=construction, destruction=destruction, geometry=sizes.geometry(options, sweep),
                 speed=options.speed, time_step=options.time_step, **rates)
 
 

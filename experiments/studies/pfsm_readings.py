@@ -9,6 +9,10 @@ stands for. The readings:
   between the clusters at the start;
 - **row, following**: the iteration recounted as the clusters merge (``time_step = "following"``);
 - **disc, initial**: one fixed area per cluster whatever its size (``area_law = "disc"``);
+- **sweep, initial**: a cluster met on the path a robot drives in an iteration (``area_law = "sweep"``): its
+  area grows with the row's length seen side-on, and the path's;
+- **row, robot as a point**: the default with the robot's body left out of the reach (``robot_radius = 0``),
+  as the paper's section 2.2 has it ("The robot is represented by a point");
 - **row, fitted time scale**: the default with the iteration stretched by the one factor k (the speed
   divided by k) that brings the PFSM's reference curve nearest the 3D reference run's (least squares over
   its recorded moments, k on a logarithmic grid from 1 to 100).
@@ -32,7 +36,8 @@ from pathlib import Path
 import numpy as np
 
 READINGS = (("row, initial", {}), ("row, following", {"time_step": "following"}),
-            ("disc, initial", {"area_law": "disc"}))
+            ("disc, initial", {"area_law": "disc"}), ("sweep, initial", {"area_law": "sweep"}),
+            ("row, robot as a point", {"robot_radius": 0.0}))
 SCALES = np.geomspace(1.0, 100.0, 41)
 
 
