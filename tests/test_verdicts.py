@@ -1,6 +1,7 @@
 """Verdicts with their uncertainty: the share of bootstrap resamples of the replications a claim holds in."""
 
 import numpy as np
+import pytest
 
 from experiments.reproduction import claims, verdicts
 from experiments.reproduction.curves import Curve
@@ -69,3 +70,25 @@ def test_the_conclusions_claims_rest_on_figures_9_and_10(tmp_path):
         assert crucial.results["3d"][0] is holds, crucial.results["3d"]
         assert five.results["3d"][0] is True  # spreads of a few per cent
         assert set(crucial.runs(plan)) == set(names)
+
+
+def test_resampled_replications_keep_the_spread_of_the_replications():
+    values = np.array([[1.0], [2.0], [2.5], [3.0], [4.5]])
+    flat = np.ones_like(values)
+    original = Curve(np.array([0.0]), values, robots=3, seeds=20, largest=flat, clusters=flat)
+    rng = np.random.default_rng(0)
+    variances = [verdicts.resampled(original, rng).sd[0] ** 2 for _ in range(4000)]
+    assert np.mean(variances) == pytest.approx(original.sd[0] ** 2, rel=0.03)  # plain draws: 0.8 of it
+
+
+def test_the_five_replications_claim_weighs_five_whatever_the_number_run(tmp_path):
+    plan = load_plan(["all"], tmp_path)
+    values = np.tile(np.array([[2 - 1.27], [2 + 1.27]] * 5), (1, len(TIMES)))  # 10 replications, sd 1.34
+    flat = np.ones_like(values)
+    names = list(dict.fromkeys(n for f in plan.figures.values() for n in f.runs))
+    curves = {("3d", n): Curve(TIMES, values, robots=3, seeds=20, largest=flat, clusters=flat) for n in names}
+    wide = curves[("3d", "reference")]
+    assert wide.relative_error() < 0.25 < wide.relative_error(replications=5)  # 21 % with 10, 30 % with 5
+    five = next(c for c in claims.check_all(plan, curves) if c.paper.startswith("Five replications"))
+    assert five.results["3d"][0] is False, five.results
+    assert "fig13_long" not in five.runs(plan)  # the paper's long experiment had three

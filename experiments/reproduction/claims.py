@@ -289,6 +289,7 @@ def _long(plan, curves) -> list[Claim]:
 
 
 PAPER_ERROR_BOUND = 0.25  # "whose upper limit was set in these experiments to 25%"
+PAPER_REPLICATIONS = 5  # of each 20-minute experiment
 
 
 def _conclusion(plan, curves) -> list[Claim]:
@@ -298,10 +299,13 @@ def _conclusion(plan, curves) -> list[Claim]:
                     "among figure 9's groups (1 to 5 robots) and among figure 10's (10, 20, 40 seeds), some two "
                     "differ by more than twice the standard error of their difference at some fixed time.",
                     expected={"3d": True, "pfsm": True}, section="Conclusion", also=("fig10",))
+    # the 20-minute experiments, which the paper replicated five times (its long one, three times)
     five = Claim("fig9", "Five replications of each experiment keep the relative error under its upper limit of "
-                 "25 %.", f"with 5 replications or more, every configuration's relative error (the standard "
-                 f"error of the mean over its mean, the largest from 1 s on) at most {PAPER_ERROR_BOUND:.0%}.",
-                 expected={"3d": True}, section="Conclusion", also=tuple(f for f in plan.figures if f != "fig9"))
+                 "25 %.", f"every 20-minute configuration's relative error with {PAPER_REPLICATIONS} replications "
+                 f"(the standard error of a mean over {PAPER_REPLICATIONS} over the mean, the largest from 1 s on; "
+                 f"the spread from all its replications) at most {PAPER_ERROR_BOUND:.0%}.",
+                 expected={"3d": True}, section="Conclusion", also=tuple(f for f in plan.figures
+                                                                         if f not in ("fig9", "fig13")))
     for model in MODELS_CHECKED:
         families = [[curves.get((model, n)) for n in plan.figures[f].runs] for f in ("fig9", "fig10")]
         if any(c is None for family in families for c in family):
@@ -322,9 +326,10 @@ def _conclusion(plan, curves) -> list[Claim]:
                 found += worst > 2
                 details.append(f"{what}: largest difference {worst:.1f} se ({where})")
             crucial.results[model] = (found == 2, "; ".join(details))
-    runs = [(name, c) for (model, name), c in curves.items() if model == "3d" and c.replications >= 5]
+    runs = [(name, curves[("3d", name)]) for name in five.runs(plan)
+            if ("3d", name) in curves and curves[("3d", name)].replications >= PAPER_REPLICATIONS]
     if runs:
-        errors = {name: c.relative_error() for name, c in runs}
+        errors = {name: c.relative_error(replications=PAPER_REPLICATIONS) for name, c in runs}
         worst = max(errors, key=errors.get)
         five.results["3d"] = (errors[worst] <= PAPER_ERROR_BOUND, f"largest {errors[worst]:.0%} ({worst}), over "
                               f"{len(errors)} configurations")

@@ -41,14 +41,15 @@ class Curve:
         i = int(np.argmin(np.abs(self.times - t)))
         return float((self.mean if of is None else of)[i])
 
-    def relative_error(self, start: float = 1.0) -> float:
+    def relative_error(self, start: float = 1.0, replications: int | None = None) -> float:
         """The paper's relative error: the standard error of the mean over replications relative to the mean,
-        the largest over the recorded moments from ``start`` on (NaN with one replication)."""
+        the largest over the recorded moments from ``start`` on (NaN with one replication). With
+        ``replications``, that of a mean over so many, the spread estimated from all the curve has."""
         if self.replications < 2:
             return float("nan")
         keep = self.times >= start
         with np.errstate(invalid="ignore", divide="ignore"):
-            error = self.sd[keep] / np.sqrt(self.replications) / self.mean[keep]
+            error = self.sd[keep] / np.sqrt(replications or self.replications) / self.mean[keep]
         return float(np.nanmax(error)) if np.any(np.isfinite(error)) else float("nan")
 
     def per_teammate(self) -> "Curve":

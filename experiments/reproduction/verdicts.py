@@ -4,7 +4,10 @@ which it comes out the same.
 A claim's check (``claims.check_all``) is a function of the curves, each the mean over a configuration's
 replications. Drawing every configuration's replications again with replacement, as many as it has, and
 checking again ``RESAMPLES`` times gives the share of resamples in which the claim holds: the chance that
-other replications of the same number would give the same verdict. A claim *holds* where that share is at
+other replications of the same number would give the same verdict. The replications drawn are spread
+about their mean by sqrt(n / (n - 1)) (Efron's adjusted bootstrap): n draws with replacement from n values
+spread by (n - 1) / n of their variance on average, so the claims that weigh a difference against the
+replications' spread would otherwise find the spread a tenth smaller than it is at 5 replications. A claim *holds* where that share is at
 least ``CONFIDENT``, *fails* where it is at most 1 - ``CONFIDENT``, and is *undecided at N replications*
 between: more replications would decide it (``khepera reproduce --undecided-replications N``).
 """
@@ -12,6 +15,7 @@ between: more replications would decide it (``khepera reproduce --undecided-repl
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
@@ -22,10 +26,14 @@ CONFIDENT = 0.9
 
 
 def resampled(curve: Curve, rng: np.random.Generator) -> Curve:
-    """``curve`` with its replications drawn again with replacement, as many as it has."""
-    pick = rng.integers(0, curve.replications, size=curve.replications)
-    return dataclasses.replace(curve, values=curve.values[pick], largest=curve.largest[pick],
-                               clusters=curve.clusters[pick])
+    """``curve`` with its replications drawn again with replacement, as many as it has, their values spread
+    about the mean so that their variance is on average the replications' (the module's docstring)."""
+    n = curve.replications
+    pick = rng.integers(0, n, size=n)
+    values = curve.values[pick]
+    if n > 1:
+        values = curve.mean + math.sqrt(n / (n - 1)) * (values - curve.mean)
+    return dataclasses.replace(curve, values=values, largest=curve.largest[pick], clusters=curve.clusters[pick])
 
 
 def support(plan, curves: dict, claims: list, resamples: int = RESAMPLES, seed: int = 0) -> None:
