@@ -84,9 +84,8 @@ class PFSMOptions:
         if self.area_law == "sweep" and self.time_step != "initial":
             raise ExperimentError("'pfsm.area_law' 'sweep' takes the path of the iteration at the start; "
                                   "leave 'pfsm.time_step' at 'initial'.")
-        if self.robot_radius is not None and (isinstance(self.robot_radius, bool)
-                                              or not isinstance(self.robot_radius, (int, float))
-                                              or not math.isfinite(self.robot_radius) or self.robot_radius < 0):
+        if self.robot_radius is not None and not (_number(self.robot_radius) and math.isfinite(self.robot_radius)
+                                                  and self.robot_radius >= 0):
             raise ExperimentError(f"'pfsm.robot_radius' must be a length of 0 m or more, not {self.robot_radius!r}.")
         _positive(self.speed, "pfsm.speed")
         for name in ("detection_range", "seed_spacing"):
@@ -164,12 +163,12 @@ class Experiment:
     def pfsm_options(self) -> PFSMOptions:
         return PFSMOptions(**self.pfsm)
 
-    def replication_seeds(self) -> list:
-        """One ``numpy.random.SeedSequence`` a replication: child i of the experiment seed's, whatever the number
-        of replications."""
+    def replication_seeds(self, count: int | None = None) -> list:
+        """One ``numpy.random.SeedSequence`` a replication, for the first ``count`` (default: all): replication i
+        draws from child i of the experiment seed's, whatever the number of replications."""
         import numpy as np
 
-        return np.random.SeedSequence(self.seed).spawn(self.replications)
+        return np.random.SeedSequence(self.seed).spawn(self.replications if count is None else count)
 
     def validated(self, base: Path | None = None) -> "Experiment":
         """This experiment checked, with the files it names resolved (relative to ``base``, default the

@@ -210,7 +210,7 @@ def detect_seeds(image: np.ndarray, projection, half_side: float, seed_radius: f
     for top_lit in (True, False):  # a seed's top cut in two by an arm; its shaded side is no part of its top
         for piece in _joined([p for p, is_lit in zip(pieces, lit) if is_lit == top_lit], 2 * radius_px):
             if piece.pixels >= PIECE * disc:
-                u, v = piece.u / piece.pixels, piece.v / piece.pixels
+                u, v = piece.centroid
                 point = projection.to_plane(np.array([[u, v]]), STANDING_TOP)[0]
                 seed = Seed(float(point[0]), float(point[1]), False, (float(u), float(v)))
                 found.append(Sighting(seed, True, top_lit, piece=True))
@@ -226,29 +226,23 @@ class _Piece:
     v: float
     bright: int
 
+    @property
+    def centroid(self) -> np.ndarray:
+        return np.array([self.u, self.v]) / self.pixels
+
 
 def _joined(pieces: list[_Piece], reach: float) -> list[_Piece]:
-    """``pieces`` with those whose centroids are within ``reach`` pixels of each other made one: the pieces an
-    arm cuts one seed into, on either side of it."""
-    groups = [[piece] for piece in pieces]
-    merged = True
-    while merged:
-        merged = False
-        for i in range(len(groups)):
-            for j in range(i + 1, len(groups)):
-                a, b = _sum(groups[i]), _sum(groups[j])
-                if math.hypot(a.u / a.pixels - b.u / b.pixels, a.v / a.pixels - b.v / b.pixels) <= reach:
-                    groups[i] += groups.pop(j)
-                    merged = True
-                    break
-            if merged:
-                break
-    return [_sum(group) for group in groups]
-
-
-def _sum(pieces: list[_Piece]) -> _Piece:
-    return _Piece(sum(p.pixels for p in pieces), sum(p.u for p in pieces), sum(p.v for p in pieces),
-                  sum(p.bright for p in pieces))
+    """``pieces`` with any two whose centroids are within ``reach`` pixels of each other made one, until no
+    two are: the pieces an arm cuts one seed into, on either side of it."""
+    joined = list(pieces)
+    while True:
+        pair = next(((i, j) for i in range(len(joined)) for j in range(i + 1, len(joined))
+                     if math.hypot(*(joined[i].centroid - joined[j].centroid)) <= reach), None)
+        if pair is None:
+            return joined
+        i, j = pair
+        a, b = joined[i], joined.pop(j)
+        joined[i] = _Piece(a.pixels + b.pixels, a.u + b.u, a.v + b.v, a.bright + b.bright)
 
 
 def _radius_px(projection, seed_radius: float) -> float:

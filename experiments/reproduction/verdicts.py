@@ -7,9 +7,10 @@ checking again ``RESAMPLES`` times gives the share of resamples in which the cla
 other replications of the same number would give the same verdict. The replications drawn are spread
 about their mean by sqrt(n / (n - 1)) (Efron's adjusted bootstrap): n draws with replacement from n values
 spread by (n - 1) / n of their variance on average, so the claims that weigh a difference against the
-replications' spread would otherwise find the spread a tenth smaller than it is at 5 replications. A claim *holds* where that share is at
-least ``CONFIDENT``, *fails* where it is at most 1 - ``CONFIDENT``, and is *undecided at N replications*
-between: more replications would decide it (``khepera reproduce --undecided-replications N``).
+replications' spread would otherwise find the spread a tenth smaller than it is at 5 replications. A claim
+*holds* where that share is at least ``CONFIDENT``, *fails* where it is at most 1 - ``CONFIDENT``, and is
+*undecided at N replications* between: more replications would decide it (``khepera reproduce
+--undecided-replications N``).
 """
 
 from __future__ import annotations

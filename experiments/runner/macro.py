@@ -72,14 +72,15 @@ class ModelSizes:
         return {"robot_radius": float(robot.geom("body").size[0]), "seed_radius": float(seed.geom("seed").size[0]),
                 "detection_range": seed_notice_distance(threshold), "robot_reach": robot_notice_reach(threshold)}
 
-    def geometry(self, options: PFSMOptions, sweep: float = 0.0) -> Geometry:
-        """The detection areas' sizes, the options' where they give them; ``sweep`` (m) with area law "sweep"."""
+    def geometry(self, options: PFSMOptions, arena: float, seeds: int) -> Geometry:
+        """The detection areas' sizes in an ``arena`` (m) of ``seeds``, the options' where they give them."""
+        # area law "sweep": the path of an iteration, its time at the start (PFSM.iteration_time) at any speed
+        sweep = math.sqrt(arena ** 2 / max(1, seeds)) / 2 if options.area_law == "sweep" else 0.0
         return Geometry(seed_radius=self.seed_radius,
                         robot_radius=self.robot_radius if options.robot_radius is None else options.robot_radius,
                         detection_range=self.detection_range if options.detection_range is None
                         else options.detection_range,
-                        seed_spacing=options.seed_spacing, area_law=options.area_law,
-                        sweep=sweep if options.area_law == "sweep" else 0.0)
+                        seed_spacing=options.seed_spacing, area_law=options.area_law, sweep=sweep)
 
 
 def read_calibration(path: str | Path) -> Calibration:
@@ -121,10 +122,9 @@ def pfsm_model(experiment: Experiment, sizes: ModelSizes, calibration: Calibrati
             construction, destruction, encounter, lone = calibration.interference.adjust(
                 construction, destruction, experiment.robots, experiment.arena ** 2)
             rates = {"encounter_rate": encounter, "lone_drop_rate": lone}
-    # the path of an iteration: its time at the start (PFSM.iteration_time) at the robots' speed
-    sweep = math.sqrt(experiment.arena ** 2 / max(1, experiment.seeds)) / 2
+    geometry = sizes.geometry(options, experiment.arena, experiment.seeds)
     return PFSM(robots=experiment.robots, seeds=experiment.seeds, arena=experiment.arena,
-                construction=construction, destruction=destruction, geometry=sizes.geometry(options, sweep),
+                construction=construction, destruction=destruction, geometry=geometry,
                 speed=options.speed, time_step=options.time_step, **rates)
 
 
@@ -284,7 +284,7 @@ def calibrate_from(source: RunFolder, sizes: ModelSizes, experiment: Experiment,
                         f"found and left; the PFSM cannot be calibrated from it")
     encounters, occupancy = source.table("encounters.csv"), source.table("occupancy.csv")
     run_experiment = Experiment.from_dict(meta["experiment"], f"{source.path}/run.json")
-    geometry = sizes.geometry(experiment.pfsm_options())
+    geometry = sizes.geometry(experiment.pfsm_options(), run_experiment.arena, run_experiment.seeds)
     try:
         calibration = calibrate(zip(encounters["carrying"], encounters["cluster_size"], encounters["outcome"],
                                     encounters["clusters_present"]),

@@ -100,8 +100,7 @@ class Replication:
 
 def replication_world(experiment: Experiment, index: int):
     """The world of replication ``index``, its generator, and one seed sequence per robot's controller."""
-    world_seq, *robot_seqs = np.random.SeedSequence(experiment.seed).spawn(index + 1)[index].spawn(
-        1 + experiment.robots)
+    world_seq, *robot_seqs = experiment.replication_seeds(index + 1)[index].spawn(1 + experiment.robots)
     rng = np.random.default_rng(world_seq)
     config = WorldConfig(arena=experiment.arena, robots=experiment.robots, seeds=experiment.seeds,
                          seed=int(world_seq.generate_state(1)[0]), timestep=experiment.timestep)
