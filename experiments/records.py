@@ -100,17 +100,39 @@ def write_csv(path: Path, columns: list[str], rows) -> None:
 
 def write_columns(path: Path, columns: dict[str, np.ndarray]) -> None:
     """``write_csv`` of a table given as equal-length arrays by column (integer arrays as integers), the
-    same text, without a Python loop over cells: for tables of many rows."""
-    formats, values = [], []
-    for name, array in columns.items():
+    same text, without a Python loop over rows: for tables of many rows.
+
+    Each distinct value of a column is formatted once, with the comma or line end after it (a PFSM's
+    169 000 rows hold a few hundred), and the cells are laid out as bytes by numpy: fixed-width fields, the
+    padding then dropped."""
+    fields, kept = [], []
+    last = len(columns) - 1
+    for i, (name, array) in enumerate(columns.items()):
         array = np.asarray(array)
         whole = np.issubdtype(array.dtype, np.integer) or array.dtype == bool
-        formats.append("%d" if whole else f"%.{_digits(name)}g")
-        values.append(array.astype(np.int64 if whole else float).tolist())
-    line = ",".join(formats)
-    with atomic(path) as tmp, open(tmp, "w", newline="") as f:
-        f.write(",".join(columns) + "\n")
-        f.writelines(line % row + "\n" for row in zip(*values))
+        array = array.astype(np.int64 if whole else float).reshape(-1)
+        form = ("%d" if whole else f"%.{_digits(name)}g") + ("\n" if i == last else ",")
+        values, inverse = _distinct(array, whole)
+        text = [form % value for value in values.tolist()]
+        width = max((len(t) for t in text), default=1)
+        table = np.frombuffer("".join(t.ljust(width) for t in text).encode("ascii"), np.uint8)
+        fields.append(table.reshape(-1, width)[inverse])
+        kept.append(np.arange(width) < np.array([len(t) for t in text], np.int64)[inverse, None])
+    with atomic(path) as tmp, open(tmp, "wb") as f:
+        f.write((",".join(columns) + "\n").encode("ascii"))
+        if fields and len(fields[0]):
+            f.write(np.concatenate(fields, axis=1)[np.concatenate(kept, axis=1)].tobytes())
+
+
+def _distinct(array: np.ndarray, whole: bool) -> tuple[np.ndarray, np.ndarray]:
+    """The values of ``array`` and, for each cell, which of them it holds: integers over a narrow range by
+    their offset from the least (no sort), floats by their bits (-0.0 and 0.0 are written apart)."""
+    if whole and len(array) and int(array.max()) - int(array.min()) <= 4 * len(array):
+        low = int(array.min())
+        return np.arange(low, int(array.max()) + 1), array - low
+    _, first, inverse = np.unique(array if whole else array.view(np.int64), return_index=True,
+                                  return_inverse=True)
+    return array[first], inverse.reshape(-1)
 
 
 def _digits(column: str) -> int:

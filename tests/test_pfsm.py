@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+from experiments.records import RunFolder
 from pfsm import PFSM, Geometry, Table, paper_tables
 
 GEOMETRY = Geometry(seed_radius=0.008, robot_radius=0.0275, detection_range=0.024)
@@ -172,3 +173,25 @@ def test_the_pfsm_command_loads_no_mujoco_once_the_model_sizes_are_cached(tmp_pa
     done = subprocess.run([sys.executable, "-c", run], env=env, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip().splitlines()[-1] == "mujoco loaded: False"
+
+
+def test_the_pfsm_command_ends_without_teardown_with_its_output_whole(tmp_path):
+    """``khepera pfsm`` skips the interpreter's teardown (``experiments.cli.console``): its summary still
+    reaches a pipe, its files are whole, and an exit handler still runs."""
+    import os
+    import subprocess
+    import sys
+
+    out = tmp_path / "out"
+    run = ("import atexit, sys; from experiments.cli import console; "
+           "atexit.register(lambda: print('exit handlers ran', flush=True)); "
+           f"sys.argv = ['khepera', 'pfsm', '--replications', '3', '--duration', '120', '--out', {str(out)!r}]; "
+           "console(); print('not reached')")
+    env = {**os.environ, "KHEPERA_CACHE": str(tmp_path / "cache")}
+    done = subprocess.run([sys.executable, "-c", run], env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    lines = done.stdout.strip().splitlines()
+    assert lines[-2].startswith(f"  wrote {out}/timeseries.csv") and lines[-1] == "exit handlers ran"
+    assert "not reached" not in done.stdout
+    assert RunFolder(out).metadata()["status"] == "finished"
+    assert len((out / "timeseries.csv").read_text().splitlines()) == 1 + 3 * 121

@@ -12,7 +12,8 @@ from mjsim import cache
 def test_columns_are_written_as_write_csv_writes_rows(tmp_path):
     rng = np.random.default_rng(0)
     columns = {"replication": np.repeat(np.arange(3), 4), "time_s": np.tile(np.arange(4) * 3600.123456789, 3),
-               "mean_cluster_size": rng.random(12) * 20, "n_clusters": rng.integers(0, 20, 12)}
+               "mean_cluster_size": rng.random(12) * 20, "n_clusters": rng.integers(0, 20, 12),
+               "pickups": rng.integers(-10**12, 10**12, 12), "carried": rng.random(12) < 0.5}  # wide: sorted
     columns["mean_cluster_size"][5] = np.nan
     columns["mean_cluster_size"][6:8] = -0.0, 0.0  # each value formatted once: these two stay apart
     columns["mean_cluster_size"][9] = columns["mean_cluster_size"][10]
@@ -21,7 +22,7 @@ def test_columns_are_written_as_write_csv_writes_rows(tmp_path):
     write_csv(tmp_path / "rows.csv", list(columns), rows)
     assert (tmp_path / "fast.csv").read_bytes() == (tmp_path / "rows.csv").read_bytes()
     write_columns(tmp_path / "empty.csv", {name: values[:0] for name, values in columns.items()})
-    assert (tmp_path / "empty.csv").read_text() == "replication,time_s,mean_cluster_size,n_clusters\n"
+    assert (tmp_path / "empty.csv").read_text() == "replication,time_s,mean_cluster_size,n_clusters,pickups,carried\n"
 
 
 def test_a_table_of_numbers_reads_the_same_at_c_speed_and_is_still_checked(tmp_path):

@@ -4,9 +4,11 @@ sensor-calibration studies. Each subcommand's module parses and prints; the work
 from __future__ import annotations
 
 import argparse
+import atexit
 import os
 import signal
 import sys
+import threading
 import tomllib
 from pathlib import Path
 
@@ -221,7 +223,22 @@ def _stop_on_sigterm() -> None:
     signal.signal(signal.SIGTERM, stop)
 
 
-def main(argv: list[str] | None = None) -> None:
+def console() -> None:
+    """The ``khepera`` command: ``main``, then, after a command that runs no code of the user's and leaves no
+    thread working (``khepera pfsm``), the end of the process without the interpreter's teardown, once the
+    output is flushed and the exit handlers have run. Unloading numba's compiled code takes 0.3 to 0.4 s,
+    a tenth of such a command, and everything it wrote is closed already."""
+    args = main()
+    working = [t for t in threading.enumerate() if t is not threading.main_thread() and not t.daemon]
+    if getattr(args, "quick_exit", False) and not working:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        atexit._run_exitfuncs()
+        os._exit(0)
+
+
+def main(argv: list[str] | None = None) -> argparse.Namespace:
+    """Run the command line ``argv`` (default: the process's); its parsed arguments."""
     argv = sys.argv[1:] if argv is None else argv
     args = build_parser().parse_args(_join_negative_values(list(argv)))
     if "" not in sys.path and os.getcwd() not in sys.path:
@@ -238,6 +255,7 @@ def main(argv: list[str] | None = None) -> None:
               "there", status=130)
     except OSError as error:
         _fail(f"{error.strerror or error}: {error.filename}" if error.filename else str(error))
+    return args
 
 
 if __name__ == "__main__":

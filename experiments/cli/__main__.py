@@ -1,5 +1,5 @@
 """``python -m experiments.cli``: the ``khepera`` command."""
 
-from experiments.cli import main
+from experiments.cli import console
 
-main()
+console()

@@ -35,7 +35,7 @@ def add_parser(commands) -> None:
                            "(paper's tables only; default 0)")
     pfsm.add_argument("--time-step", choices=["initial", "following"], dest="time_step",
                       help="an iteration's duration from the clusters at the start (default) or following them")
-    pfsm.set_defaults(handler=handle)
+    pfsm.set_defaults(handler=handle, quick_exit=True)  # no code of the user's runs: see cli.console
 
 
 def handle(args) -> None:
