@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import bisect
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -11,7 +13,9 @@ from experiments.records import RunFolder, timeseries_arrays
 
 @dataclass(frozen=True)
 class Curve:
-    """One configuration in one model: ``values`` (replications, times) of a quantity."""
+    """One configuration in one model: ``values`` (replications, times) of a quantity at ``times``
+    (ascending). Its arrays are not to be changed once it is made: its mean and spread are computed once, on
+    first use (a verdict reads them at many moments, in hundreds of resamples)."""
 
     times: np.ndarray
     values: np.ndarray
@@ -24,12 +28,12 @@ class Curve:
     def replications(self) -> int:
         return self.values.shape[0]
 
-    @property
+    @functools.cached_property
     def mean(self) -> np.ndarray:
         with np.errstate(invalid="ignore"):
             return np.nanmean(self.values, axis=0)
 
-    @property
+    @functools.cached_property
     def sd(self) -> np.ndarray:
         if self.replications < 2:
             return np.zeros(len(self.times))
@@ -37,9 +41,16 @@ class Curve:
             return np.nanstd(self.values, axis=0, ddof=1)
 
     def at(self, t: float, of: np.ndarray | None = None) -> float:
-        """``of`` (default: the mean) at the recorded moment nearest ``t``."""
-        i = int(np.argmin(np.abs(self.times - t)))
+        """``of`` (default: the mean) at the recorded moment nearest ``t`` (the earlier of two as near)."""
+        moments = self._moments
+        i = bisect.bisect_left(moments, t)
+        if i == len(moments) or (i > 0 and t - moments[i - 1] <= moments[i] - t):
+            i -= 1
         return float((self.mean if of is None else of)[i])
+
+    @functools.cached_property
+    def _moments(self) -> list[float]:
+        return self.times.tolist()
 
     def relative_error(self, start: float = 1.0, replications: int | None = None) -> float:
         """The paper's relative error: the standard error of the mean over replications relative to the mean,
