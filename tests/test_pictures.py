@@ -207,6 +207,8 @@ def test_the_vision_summary_compares_with_all_seeds_and_with_those_in_sight():
     assert summary["count_right"] == pytest.approx(2 / 3)
     followed = [dataclasses.replace(m, tracked=True) for m in moments]  # then every seed on the floor counts
     assert summarise(followed)["count_right"] == pytest.approx(1 / 3)
+    assert summary["count_right_with_none_hidden"] == 1.0 and summary["count_right_with_one_hidden"] == 0.5
+    assert summarise(moments[:1])["count_right_with_one_hidden"] is None
     assert summary["size_within_5_percent"] == pytest.approx(2 / 3)  # 0 %, 1 %, 10 % off
     assert summary["size_within_5_percent_of_visible"] == pytest.approx(2 / 3)  # 0 %, 0 %, 5.3 % off
     assert summary["moments_with_hidden_seeds"] == pytest.approx(2 / 3)

@@ -49,7 +49,9 @@ def handle(args) -> None:
     summary = write(out, moments)
     print(f"Measured {summary['moments']} moments from pictures in {time.perf_counter() - started:.1f} s:")
     counted = "on the floor, hidden or not" if not args.per_frame else "on the floor and not hidden"
-    print(f"  seeds counted right ({counted}) in {summary['count_right']:.1%} of moments")
+    print(f"  seeds counted right ({counted}) in {summary['count_right']:.1%} of moments: "
+          f"{_share(summary['count_right_with_none_hidden'], 'none')} of those with no seed hidden, "
+          f"{_share(summary['count_right_with_one_hidden'], 'none')} of those with one")
     print(f"  mean cluster size within 5 % of the ground truth in {_share(summary['size_within_5_percent'])} of "
           f"moments, of the ground truth of the seeds the camera can see in "
           f"{_share(summary['size_within_5_percent_of_visible'])}")
@@ -59,5 +61,5 @@ def handle(args) -> None:
     print(f"  wrote {out}/timeseries_vision.csv, vision.json, vision.png")
 
 
-def _share(value: float) -> str:
-    return f"{value:.1%}" if value == value else "none (no moment with a seed on the floor)"
+def _share(value: float | None, otherwise: str = "none (no moment with a seed on the floor)") -> str:
+    return f"{value:.1%}" if value is not None and value == value else otherwise

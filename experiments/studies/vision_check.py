@@ -154,8 +154,15 @@ def summarise(moments: list[Moment]) -> dict:
         finite = errors[np.isfinite(errors)]
         return float(np.mean(finite <= 0.05)) if len(finite) else float("nan")
 
+    def count_right(hidden: bool) -> float | None:
+        mine = [m.count_right for m in moments if (m.seeds_hidden > 0) == hidden]
+        return float(np.mean(mine)) if mine else None
+
     return {"moments": len(moments),
             "count_right": float(np.mean([m.count_right for m in moments])),
+            # where the vision errs: at the moments a robot hides a seed on the floor, or at the others
+            "count_right_with_none_hidden": count_right(False),
+            "count_right_with_one_hidden": count_right(True),
             "size_within_5_percent": within([m.mean_cluster_size for m in moments]),
             "size_within_5_percent_of_visible": within([m.mean_cluster_size_visible for m in moments]),
             "moments_with_hidden_seeds": float(np.mean([m.seeds_hidden > 0 for m in moments])),
