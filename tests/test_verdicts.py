@@ -1,4 +1,6 @@
-"""Verdicts with their uncertainty: the share of bootstrap resamples of the replications a claim holds in."""
+"""Verdicts with their uncertainty: the share of other sets of replications, as many, that a claim holds in."""
+
+import math
 
 import numpy as np
 import pytest
@@ -77,8 +79,12 @@ def test_resampled_replications_keep_the_spread_of_the_replications():
     flat = np.ones_like(values)
     original = Curve(np.array([0.0]), values, robots=3, seeds=20, largest=flat, clusters=flat)
     rng = np.random.default_rng(0)
-    variances = [verdicts.resampled(original, rng).sd[0] ** 2 for _ in range(4000)]
-    assert np.mean(variances) == pytest.approx(original.sd[0] ** 2, rel=0.03)  # plain draws: 0.8 of it
+    again = [verdicts.resampled(original, rng) for _ in range(4000)]
+    assert np.mean([c.sd[0] ** 2 for c in again]) == pytest.approx(original.sd[0] ** 2, rel=0.03)  # plain: 0.8
+    # other replications' mean misses this one's by the errors of both: sqrt(2) standard errors (plain: 0.9)
+    error = original.sd[0] / math.sqrt(5)
+    assert np.std([c.mean[0] for c in again]) == pytest.approx(math.sqrt(2) * error, rel=0.05)
+    assert np.mean([c.mean[0] for c in again]) == pytest.approx(original.mean[0], abs=0.05 * error)
 
 
 def test_the_five_replications_claim_weighs_five_whatever_the_number_run(tmp_path):

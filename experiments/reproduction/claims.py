@@ -33,7 +33,7 @@ class Claim:
     criterion: str
     results: dict = field(default_factory=dict)  # model -> (holds: bool | None, detail: str)
     expected: dict = field(default_factory=dict)  # model -> what the paper found there (True/False), if it says
-    support: dict = field(default_factory=dict)  # model -> share of bootstrap resamples it holds in (verdicts)
+    support: dict = field(default_factory=dict)  # model -> share of resamples it holds in (verdicts)
     replications: dict = field(default_factory=dict)  # model -> the fewest replications of the runs it rests on
     section: str = ""  # where the paper says it, when not beside its figure
     also: tuple[str, ...] = ()  # other figures whose runs it rests on

@@ -264,8 +264,10 @@ def write(path: Path, plan: Plan, curves: dict[tuple[str, str], Curve], claims: 
     if claims:
         add("## The paper's claims, one by one")
         add("")
-        add(f"Each verdict comes with the share of {RESAMPLES} bootstrap resamples of the replications in which the "
-            f"claim holds (`experiments/reproduction/verdicts.py`): it *holds* from {CONFIDENT:.0%}, *fails* up to "
+        add(f"Each verdict comes with the share of {RESAMPLES} resamples in which the claim holds, each standing for "
+            "other replications as many: the replications drawn again with replacement, and moved by how far the "
+            "mean of a second draw falls from theirs, as other replications scatter about the true mean "
+            f"(`experiments/reproduction/verdicts.py`). It *holds* from {CONFIDENT:.0%}, *fails* up to "
             f"{1 - CONFIDENT:.0%}, and is *undecided* between, where more replications would decide it "
             "(`--undecided-replications N`).")
         add("")

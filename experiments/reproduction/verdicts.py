@@ -1,15 +1,23 @@
-"""How sure each verdict on the paper's claims is: the share of bootstrap resamples of the replications in
-which it comes out the same.
+"""How sure each verdict on the paper's claims is: the share of other sets of replications, as many, that
+would give it.
 
 A claim's check (``claims.check_all``) is a function of the curves, each the mean over a configuration's
-replications. Drawing every configuration's replications again with replacement, as many as it has, and
-checking again ``RESAMPLES`` times gives the share of resamples in which the claim holds: the chance that
-other replications of the same number would give the same verdict. The replications drawn are spread
-about their mean by sqrt(n / (n - 1)) (Efron's adjusted bootstrap): n draws with replacement from n values
-spread by (n - 1) / n of their variance on average, so the claims that weigh a difference against the
-replications' spread would otherwise find the spread a tenth smaller than it is at 5 replications. A claim
-*holds* where that share is at least ``CONFIDENT``, *fails* where it is at most 1 - ``CONFIDENT``, and is
-*undecided at N replications* between: more replications would decide it (``khepera reproduce
+replications. Each check is made again ``RESAMPLES`` times on curves standing for other replications of
+the same number (``resampled``), and a verdict's support is the share of them in which the claim holds. The
+replications drawn for one are spread about their mean by sqrt(n / (n - 1)) (Efron's adjusted bootstrap):
+n draws with replacement from n values spread by (n - 1) / n of their variance on average, so the claims
+that weigh a difference against the replications' spread would otherwise find the spread a tenth smaller
+than it is at 5 replications. They are then moved, all together, by how far the mean of a second such draw
+falls from the replications' mean: other replications are not drawn about this mean but about the true
+one, which this mean misses by its standard error. Without that shift the share is the plain bootstrap's,
+which asks how sure the claim is of these replications (the check's spread is one standard error about
+the value found) rather than whether other replications would give it (sqrt 2 standard errors: the errors
+of both sets). Measured on 20 December 2026: with the plain bootstrap, re-made from 3D runs whose
+trajectories differ (another C library's maths), two of the four verdicts it called sure in 3D became
+undecided and two undecided ones sure.
+
+A claim *holds* where that share is at least ``CONFIDENT``, *fails* where it is at most 1 - ``CONFIDENT``,
+and is *undecided at N replications* between: more replications would decide it (``khepera reproduce
 --undecided-replications N``).
 """
 
@@ -17,6 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 
 import numpy as np
 
@@ -27,14 +36,23 @@ CONFIDENT = 0.9
 
 
 def resampled(curve: Curve, rng: np.random.Generator) -> Curve:
-    """``curve`` with its replications drawn again with replacement, as many as it has, their values spread
-    about the mean so that their variance is on average the replications' (the module's docstring)."""
+    """``curve`` as other replications as many might give it (the module's docstring): its replications
+    drawn again with replacement, spread about their mean as much as they are, and moved by how far the mean
+    of a second draw falls from theirs (the largest cluster and the number of clusters likewise)."""
     n = curve.replications
-    pick = rng.integers(0, n, size=n)
-    values = curve.values[pick]
-    if n > 1:
-        values = curve.mean + math.sqrt(n / (n - 1)) * (values - curve.mean)
-    return dataclasses.replace(curve, values=values, largest=curve.largest[pick], clusters=curve.clusters[pick])
+    arrays = (curve.values, curve.largest.astype(float), curve.clusters.astype(float))
+    if n < 2:
+        return curve
+    widen = math.sqrt(n / (n - 1))
+    drawn, truth = rng.integers(0, n, size=n), rng.integers(0, n, size=n)
+    again = []
+    for array in arrays:
+        with np.errstate(invalid="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # a moment no replication has a value for
+            mean = np.nanmean(array, axis=0)
+            shift = widen * (np.nanmean(array[truth], axis=0) - mean)
+        again.append(mean + shift + widen * (array[drawn] - mean))
+    return dataclasses.replace(curve, values=again[0], largest=again[1], clusters=again[2])
 
 
 def support(plan, curves: dict, claims: list, resamples: int = RESAMPLES, seed: int = 0) -> None:

@@ -19,7 +19,7 @@ stands for. The readings:
 
 Each reading runs every PFSM setting of a reproduction (``khepera reproduce all``, whose folder holds the 3D
 runs), and the claims of ``experiments.reproduction.claims`` are checked with its curves in place of the
-paper-table PFSM's, with their bootstrap verdicts::
+paper-table PFSM's, with their verdicts::
 
     python -m experiments.studies.pfsm_readings out/reproduce [--replications 200]
 
@@ -121,8 +121,9 @@ def write(folder: Path, result: dict) -> Path:
     lines = ["# The PFSM's open readings, tested", "",
              "Written by `python -m experiments.studies.pfsm_readings` from the 3D runs of this reproduction. "
              "Each column is the paper-table PFSM under one reading of what the paper leaves open "
-             "(the module's docstring); each cell the verdict on the claim with the share of bootstrap "
-             "resamples in which it holds. A claim the paper makes of its PFSM is marked *(paper: holds)*.",
+             "(the module's docstring); each cell the verdict on the claim with the share of "
+             "resamples in which it holds (`experiments/reproduction/verdicts.py`). A claim the paper makes of "
+             "its PFSM is marked *(paper: holds)*.",
              "", f"The fitted time scale: k = {result['fitted_scale']:.3g} (RMS {result['fitted_rms']:.3f} "
              "against the 3D reference mean over 0 to 1200 s).", "",
              "| claim | " + " | ".join(r["reading"] for r in readings) + " |",
