@@ -261,9 +261,12 @@ def test_a_stopped_run_stops_within_a_second_and_leaves_no_process_behind(tmp_pa
     import time
 
     out = tmp_path / "run"
+    # a test run started in the background of a script has SIGINT ignored (POSIX), and a child inherits that:
+    # the run stands for one started at a terminal, where Ctrl-C reaches it
     run = subprocess.Popen([sys.executable, "-m", "experiments.cli", "run", "--replications", "3", "--duration", "300",
                             "--jobs", "2", "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                           text=True, start_new_session=True)
+                           text=True, start_new_session=True,
+                           preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         deadline = time.monotonic() + 60
         while not (out / "run.json").exists() and time.monotonic() < deadline:
