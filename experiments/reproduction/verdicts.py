@@ -40,13 +40,12 @@ def resampled(curve: Curve, rng: np.random.Generator) -> Curve:
     drawn again with replacement, spread about their mean as much as they are, and moved by how far the mean
     of a second draw falls from theirs (the largest cluster and the number of clusters likewise)."""
     n = curve.replications
-    arrays = (curve.values, curve.largest.astype(float), curve.clusters.astype(float))
     if n < 2:
         return curve
     widen = math.sqrt(n / (n - 1))
     drawn, truth = rng.integers(0, n, size=n), rng.integers(0, n, size=n)
     again = []
-    for array in arrays:
+    for array in (curve.values, curve.largest.astype(float), curve.clusters.astype(float)):
         with np.errstate(invalid="ignore"), warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)  # a moment no replication has a value for
             mean = np.nanmean(array, axis=0)
