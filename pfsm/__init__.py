@@ -7,8 +7,8 @@ Plain numpy, and numba for the simulation's inner loop; it imports nothing of Mu
 from pfsm.calibration import Calibration, calibrate
 from pfsm.geometry import Geometry
 from pfsm.interference import Interference
-from pfsm.model import PFSM, RECORDED, Records, record_times
+from pfsm.model import PFSM, RECORDED, Records, iteration_path, record_times
 from pfsm.tables import PAPER_CONSTRUCTION, PAPER_DESTRUCTION, InverseLinear, Table, paper_tables
 
 __all__ = ["Calibration", "Geometry", "Interference", "InverseLinear", "PAPER_CONSTRUCTION", "PAPER_DESTRUCTION", "PFSM",
-           "RECORDED", "Records", "Table", "calibrate", "paper_tables", "record_times"]
+           "RECORDED", "Records", "Table", "calibrate", "iteration_path", "paper_tables", "record_times"]

@@ -110,8 +110,7 @@ class PFSM:
 
     def iteration_time(self, clusters: int | None = None) -> float:
         """Seconds an iteration stands for with ``clusters`` clusters (default: the seeds, at the start)."""
-        k = max(1, self.seeds if clusters is None else clusters)
-        return math.sqrt(self.surface / k) / self.speed / 2
+        return iteration_path(self.surface, self.seeds if clusters is None else clusters) / self.speed
 
     def relative_areas(self) -> np.ndarray:
         """a(n) / surface for n = 0 .. seeds + 1."""
@@ -167,6 +166,12 @@ class Records:
     @property
     def replications(self) -> int:
         return self.mean_cluster_size.shape[0]
+
+
+def iteration_path(surface: float, clusters: int) -> float:
+    """The path an iteration stands for, m: half the mean distance between ``clusters`` (at least one) spread
+    homogeneously over ``surface`` (m^2), "set equal to two simulation iterations"."""
+    return math.sqrt(surface / max(1, clusters)) / 2
 
 
 def record_times(duration: float, every: float) -> np.ndarray:

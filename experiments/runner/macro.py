@@ -14,7 +14,6 @@ the figure.
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
@@ -27,7 +26,7 @@ from experiments.experiment import Experiment, PFSMOptions
 from experiments.records import (TIMESERIES_COLUMNS, RunFolder, as_json, damaged, digests, read_json, write_columns,
                                  write_json)
 from experiments.runner.simulator import Assembled, Stored, Task
-from pfsm import PFSM, Calibration, Geometry, Records, calibrate, interference, paper_tables
+from pfsm import PFSM, Calibration, Geometry, Records, calibrate, interference, iteration_path, paper_tables
 
 MARKER = "pfsm.json"
 
@@ -75,7 +74,7 @@ class ModelSizes:
     def geometry(self, options: PFSMOptions, arena: float, seeds: int) -> Geometry:
         """The detection areas' sizes in an ``arena`` (m) of ``seeds``, the options' where they give them."""
         # area law "sweep": the path of an iteration, its time at the start (PFSM.iteration_time) at any speed
-        sweep = math.sqrt(arena ** 2 / max(1, seeds)) / 2 if options.area_law == "sweep" else 0.0
+        sweep = iteration_path(arena ** 2, seeds) if options.area_law == "sweep" else 0.0
         return Geometry(seed_radius=self.seed_radius,
                         robot_radius=self.robot_radius if options.robot_radius is None else options.robot_radius,
                         detection_range=self.detection_range if options.detection_range is None
