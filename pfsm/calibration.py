@@ -24,6 +24,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from pfsm.geometry import Geometry
 from pfsm.interference import Interference
 from pfsm.tables import FIT_FROM_SIZE, InverseLinear, Table
@@ -211,3 +213,57 @@ def calibrate(encounters, occupancy, geometry: Geometry, surface: float, min_cou
     return Calibration(construction=tables[0], destruction=tables[1], counts=counts,
                        encounter_rate=(rates[0], rates[1]), encounter_rate_ci=(intervals[0], intervals[1]),
                        lone_drop_rate=lone_rate, details=details)
+
+
+def handling_episodes(searching, times, encounters) -> tuple[list[float], np.ndarray]:
+    """How long each encounter kept its robot from searching: the length in seconds of the run of records
+    in which the robot was not searching that holds the encounter's time (0 for one that fell while it
+    searched), and the mask of those robot-records.
+
+    Args:
+      searching: (T, N) booleans, robot i searching at ``times`` (T,), evenly spaced.
+      encounters: rows (time_s, robot).
+    """
+    searching = np.asarray(searching, bool)
+    step = float(times[1] - times[0]) if len(times) > 1 else 1.0
+    handled = np.zeros(searching.shape, bool)
+    lengths = []
+    for time_s, robot in encounters:
+        column = searching[:, int(robot)]
+        j = max(0, int(np.searchsorted(times, time_s, side="right")) - 1)
+        first = j + 1 if column[j] else j
+        while first > 0 and not column[first - 1]:
+            first -= 1
+        end = j + 1
+        while end < len(column) and not column[end]:
+            end += 1
+        lengths.append(step * max(0, end - first))
+        handled[first:end, int(robot)] = True
+    return lengths, handled
+
+
+def encounters_by_size(found, cluster_seconds, geometry: Geometry) -> list[dict]:
+    """The encounter rate per cluster of each size, measured, against the detection-area law's.
+
+    Args:
+      found: (2, S) encounters with a cluster of each size n < S, by robots without and with a seed.
+      cluster_seconds: (2, S) for each size, the robot-seconds of robots without and with a seed times the
+        clusters of that size there were meanwhile.
+    Returns one row per size with cluster-seconds: its ``size``, per state (``without_seed``,
+    ``with_seed``) the cluster-seconds, the encounters, the rate per cluster-second and that rate over the
+    lone seed's, and ``law``: the detection area's over the lone seed's, a(n) / a(1).
+    """
+    found, cluster_seconds = np.asarray(found, float), np.asarray(cluster_seconds, float)
+    areas = geometry.detection_area(np.arange(found.shape[1]))
+    single = [found[c, 1] / cluster_seconds[c, 1] if cluster_seconds[c, 1] > 0 else 0.0 for c in (0, 1)]
+    rows = []
+    for n in range(1, found.shape[1]):
+        if not cluster_seconds[:, n].any():
+            continue
+        row = {"size": n, "law": float(areas[n] / areas[1])}
+        for c, state in enumerate(("without_seed", "with_seed")):
+            rate = found[c, n] / cluster_seconds[c, n] if cluster_seconds[c, n] > 0 else None
+            row[state] = {"cluster_seconds": float(cluster_seconds[c, n]), "encounters": int(found[c, n]),
+                          "rate": rate, "relative": rate / single[c] if rate is not None and single[c] > 0 else None}
+        rows.append(row)
+    return rows

@@ -108,3 +108,72 @@ def test_khepera_pfsm_calibrates_from_a_recorded_run_folder(tmp_path):
     assert meta["model"]["encounter_rate"] == pytest.approx(list(RATES))
     lines = (out / "timeseries.csv").read_text().splitlines()
     assert len(lines) == 1 + 4 * 301
+
+
+def test_an_encounter_keeps_its_robot_from_searching_for_its_run_of_records_out_of_search():
+    from pfsm.calibration import handling_episodes
+
+    searching = np.ones((12, 2), bool)
+    searching[3:7, 0] = False  # robot 0 out of search from 3 s to 7 s
+    searching[9:11, 1] = False  # robot 1 from 9 s to 11 s
+    times = np.arange(12.0)
+    lengths, handled = handling_episodes(searching, times, [(4.5, 0), (8.2, 1), (1.0, 1), (11.0, 0)])
+    # in the middle of a run; on the searching record just before one; while searching with no run next
+    assert lengths == [4.0, 2.0, 0.0, 0.0]
+    assert handled[:, 0].tolist() == [False] * 3 + [True] * 4 + [False] * 5
+    assert handled[:, 1].tolist() == [False] * 9 + [True] * 2 + [False]
+
+
+def test_encounters_by_size_compares_each_size_with_a_lone_seed_and_with_the_law():
+    from pfsm.calibration import encounters_by_size
+
+    found = np.array([[0, 10, 8, 0], [0, 5, 0, 3]])
+    cluster_seconds = np.array([[0, 1000.0, 400.0, 0.0], [0, 500.0, 200.0, 100.0]])
+    rows = encounters_by_size(found, cluster_seconds, GEOMETRY)
+    assert [r["size"] for r in rows] == [1, 2, 3]
+    areas = GEOMETRY.detection_area(np.arange(4))
+    assert rows[1]["law"] == pytest.approx(areas[2] / areas[1])
+    assert rows[1]["without_seed"]["relative"] == pytest.approx((8 / 400) / (10 / 1000))
+    assert rows[1]["with_seed"]["relative"] == 0.0
+    assert rows[2]["without_seed"]["rate"] is None and rows[2]["with_seed"]["relative"] == pytest.approx(3.0)
+
+
+def test_a_3d_run_folder_tells_its_time_budget_and_its_encounters_by_size(tmp_path):
+    from experiments.experiment import Experiment
+    from experiments.records import RunFolder
+    from experiments.runner.macro import ModelSizes, encounter_budget
+    from experiments.runs import run_3d
+
+    experiment = Experiment(robots=3, seeds=10, duration=60, replications=1, seed=2).validated()
+    run_3d(experiment, tmp_path / "run", pictures=False, progress=False)
+    folder = RunFolder(tmp_path / "run")
+    geometry = ModelSizes.measure().geometry(experiment.pfsm_options(), experiment.arena, experiment.seeds)
+    budget = encounter_budget(folder, experiment, geometry)
+    time_budget = budget["time_budget"]
+    assert time_budget["searching"] + time_budget["with_clusters"] + time_budget["otherwise"] == pytest.approx(1.0)
+    assert 0 < time_budget["searching"] < 1
+    encounters = folder.table("encounters.csv")
+    assert sum(time_budget["encounters"]) == int(np.count_nonzero(encounters["cluster_size"] >= 1))
+    # every second, each robot and each seed on the floor: the seeds on the floor of the time series
+    series = folder.table("timeseries.csv")
+    seed_seconds = sum(row[s]["cluster_seconds"] * row["size"] for row in budget["encounters_by_size"]
+                       for s in ("without_seed", "with_seed"))
+    assert seed_seconds == pytest.approx(experiment.robots * float(np.sum(experiment.seeds - series["carried"])))
+
+
+def test_seed_centres_from_recorded_qpos_are_mujocos_geom_centres():
+    import mujoco
+
+    from experiments.runner.macro import seed_centres
+    from experiments.runner.replication import replication_world
+
+    world, _, _ = replication_world(Experiment(robots=1, seeds=4).validated(), 0)
+    model, data = world.model, world.data
+    columns = [model.jnt_qposadr[model.body_jntadr[b]] for b in world.seed_body_ids]
+    rng = np.random.default_rng(5)
+    for c in columns:  # any orientation, lying seeds included
+        q = rng.normal(size=4)
+        data.qpos[c + 3:c + 7] = q / np.linalg.norm(q)
+    mujoco.mj_forward(model, data)
+    centres = seed_centres(data.qpos[None], columns, model.geom_pos[world.seed_geom_ids])
+    assert np.allclose(centres[0], data.geom_xpos[world.seed_geom_ids], atol=1e-12)

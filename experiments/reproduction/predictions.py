@@ -81,6 +81,26 @@ def interference_shares(plan, sizes, calibration) -> list[dict]:
     return rows
 
 
+def time_budgets(plan, sizes) -> list[dict]:
+    """For every finished 3D setting of the plan, where its robots' time went and how long an encounter took
+    (``experiments.runner.macro.encounter_budget``): what the PFSM's constant rates leave out."""
+    from experiments.records import RunFolder
+    from experiments.runner.macro import encounter_budget
+
+    rows = []
+    for name in plan.names("3d"):
+        folder = RunFolder(plan.folder("3d", name))
+        if not folder.exists() or folder.metadata().get("status") != "finished":
+            continue
+        experiment = plan.experiments[name]
+        geometry = sizes.geometry(experiment.pfsm_options(), experiment.arena, experiment.seeds)
+        budget = encounter_budget(folder, experiment, geometry).get("time_budget")
+        if budget:
+            rows.append({"name": name, "robots": experiment.robots, "seeds": experiment.seeds,
+                         "surface": experiment.arena ** 2, "calibrated_on": name == plan.calibrate_on, **budget})
+    return rows
+
+
 SWEEP = (0.0, 0.01, 0.02, 0.05, 0.11, 0.2)
 SWEEP_TIMES = (1200, 2400, 7200, 86400, 604800)
 

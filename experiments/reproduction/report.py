@@ -53,7 +53,7 @@ def _agreement(claim: Claim, model: str) -> str:
 def write(path: Path, plan: Plan, curves: dict[tuple[str, str], Curve], claims: list[Claim],
           calibration: dict | None, model_info: dict, sweep: list[tuple[float, list[float]]] | None,
           expected: list[dict], command: str, wall_time_s: float, files: list[str], failures: list[str],
-          notes: list[str] = (), shares: list[dict] = ()) -> None:
+          notes: list[str] = (), shares: list[dict] = (), budgets: list[dict] = ()) -> None:
     lines: list[str] = []
     add = lines.append
     add("# Martinoli and Mondada's clustering experiment, reproduced")
@@ -203,6 +203,8 @@ def write(path: Path, plan: Plan, curves: dict[tuple[str, str], Curve], claims: 
                 add(f"| {row['clusters_present']} | {row['robot_seconds']:.0f} | {row['encounters']} | "
                     f"{row['observed_rate']:.4f} | {row['model_rate']:.4f} |")
         add("")
+        if calibration.get("encounters_by_size"):
+            _encounters_by_size(add, calibration)
         if calibration.get("interference"):
             _interference(add, calibration["interference"], shares)
         if expected:
@@ -235,6 +237,8 @@ def write(path: Path, plan: Plan, curves: dict[tuple[str, str], Curve], claims: 
                     + "".join(f"; `{row['name']}` {row['interference'][0]:.0%} (target 25 %)"
                               for row, long in judged if long) + ".")
                 add("")
+        if budgets:
+            _time_budgets(add, budgets)
     following = [(n, curves.get(("pfsm", n)), curves.get(("pfsm-following", n))) for n in plan.names("pfsm-following")]
     following = [(n, a, b) for n, a, b in following if a is not None and b is not None]
     if following:
@@ -291,6 +295,59 @@ def write(path: Path, plan: Plan, curves: dict[tuple[str, str], Curve], claims: 
         + ", ".join(f"`{m}/`" for m in MODELS) + ".")
     with atomic(path) as tmp:
         tmp.write_text("\n".join(lines) + "\n")
+
+
+def _encounters_by_size(add, calibration: dict) -> None:
+    """How often the calibration runs' robots found a cluster of each size, against the detection-area law."""
+    rows = [r for r in calibration["encounters_by_size"]
+            if r["without_seed"]["encounters"] + r["with_seed"]["encounters"] >= 5]
+    add("Encounters by the size of the cluster found, from the poses of the calibration runs (every second): "
+        "the encounters with a cluster of n seeds per second of a robot and such a cluster on the floor, over a "
+        "lone seed's, against the detection-area law's a(n) / a(1), by which the PFSM draws the cluster a robot "
+        "finds:")
+    add("")
+    add("| size | law | without a seed: encounters | measured | with a seed: encounters | measured |")
+    add("|---|---|---|---|---|---|")
+    for row in rows:
+        cells = [f"{row['law']:.2f}"]
+        for state in ("without_seed", "with_seed"):
+            found = row[state]
+            cells += [str(found["encounters"]), "-" if found["relative"] is None else f"{found['relative']:.2f}"]
+        add(f"| {row['size']} | " + " | ".join(cells) + " |")
+    add("")
+    ratios = [row[s]["relative"] / row["law"] for row in rows if row["size"] > 1
+              for s in ("without_seed", "with_seed") if row[s]["relative"] is not None]
+    if ratios:
+        add(f"Clusters of {rows[1]['size']} to {rows[-1]['size']} seeds are found {min(ratios):.1f} to "
+            f"{max(ratios):.1f} times as often, against a lone seed, as the law has it (sizes with 5 encounters or "
+            "more). The calibrated PFSM takes the law's shape.")
+        add("")
+    budget = calibration.get("time_budget")
+    if budget:
+        per = budget["seconds_per_encounter"]
+        add(f"Where the calibration runs' robots spent their time: {budget['searching']:.0%} searching, "
+            f"{budget['with_clusters']:.0%} with clusters (from leaving the search for an encounter to taking it "
+            f"up again: {per[0]:.1f} s an encounter without a seed, {per[1]:.1f} s with one), "
+            f"{budget['otherwise']:.0%} otherwise (walls, other robots, deadlocks).")
+        add("")
+
+
+def _time_budgets(add, budgets: list[dict]) -> None:
+    """Where each 3D setting's robots spent their time: what the PFSM's constant rates leave out."""
+    add("Where the 3D robots' time went, setting by setting (the shares of robot-time, from the poses every "
+        "second, as for the calibration runs above). The calibrated PFSM's encounter rates are per robot-second, "
+        "whatever share of it goes to clusters or to walls and other robots: it takes every setting's robots to "
+        "share their time as the calibration runs' did.")
+    add("")
+    add("| configuration | robots | seeds | surface (m^2) | searching | with clusters | otherwise | "
+        "s per encounter, without / with a seed |")
+    add("|---|---|---|---|---|---|---|---|")
+    for row in budgets:
+        per = row["seconds_per_encounter"]
+        add(f"| `{row['name']}`{' (calibrated on)' if row['calibrated_on'] else ''} | {row['robots']} | "
+            f"{row['seeds']} | {row['surface']:.2f} | {row['searching']:.0%} | {row['with_clusters']:.0%} | "
+            f"{row['otherwise']:.0%} | " + " / ".join("-" if v is None else f"{v:.1f}" for v in per) + " |")
+    add("")
 
 
 def _interference(add, found: dict, shares: list[dict]) -> None:

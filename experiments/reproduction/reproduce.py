@@ -46,7 +46,8 @@ def reproduce(figures: list[str], out: Path, replications: int | None = None, du
     """
     from experiments.reproduction import claims, figures as drawing, report, verdicts
     from experiments.reproduction.plan import load_plan, model_experiment
-    from experiments.reproduction.predictions import expected_errors, interference_shares, single_seed_sweep
+    from experiments.reproduction.predictions import (expected_errors, interference_shares, single_seed_sweep,
+                                                        time_budgets)
     from experiments.runner.macro import ModelSizes, describe, pfsm_model
     from experiments.runs import checked, pfsm_configuration
 
@@ -89,9 +90,10 @@ def reproduce(figures: list[str], out: Path, replications: int | None = None, du
     sweep = single_seed_sweep(plan, sizes) if "fig13" in plan.figures else None
     expected = expected_errors(plan, sizes, calibration, curves)
     shares = interference_shares(plan, sizes, calibration)
+    budgets = time_budgets(plan, sizes) if calibration else []
     path = out / "report.md"
     report.write(path, plan, curves, checked_claims, calibration.to_dict() if calibration else None, info, sweep,
-                 expected, command, time.perf_counter() - started, files, failures, notes, shares)
+                 expected, command, time.perf_counter() - started, files, failures, notes, shares, budgets)
     return Reproduction(path, checked_claims, files, failures, time.perf_counter() - started)
 
 

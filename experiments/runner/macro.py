@@ -27,6 +27,7 @@ from experiments.records import (TIMESERIES_COLUMNS, RunFolder, as_json, damaged
                                  write_json)
 from experiments.runner.simulator import Assembled, Stored, Task
 from pfsm import PFSM, Calibration, Geometry, Records, calibrate, interference, iteration_path, paper_tables
+from pfsm.calibration import encounters_by_size, handling_episodes
 
 MARKER = "pfsm.json"
 
@@ -294,6 +295,10 @@ def calibrate_from(source: RunFolder, sizes: ModelSizes, experiment: Experiment,
         raise UserError(f"Cannot calibrate from {source.path}: {error}")
     calibration.details["source"] = {"folder": str(source.path), "experiment": meta["experiment"],
                                      "replications": meta.get("replications_done")}
+    try:  # optional, as interference below
+        calibration.details.update(encounter_budget(source, run_experiment, geometry))
+    except UserError as error:
+        calibration.details["encounter_budget_note"] = str(error).rstrip(".")
     try:  # optional: runs of one robot, or a folder without readable poses, still calibrate the rest
         found = interference.measure(interference_records(source, run_experiment), calibration.construction,
                                      calibration.destruction, geometry, run_experiment.arena ** 2, sizes.robot_reach)
@@ -301,6 +306,75 @@ def calibrate_from(source: RunFolder, sizes: ModelSizes, experiment: Experiment,
         calibration.details["interference_note"] = str(error).rstrip(".")
         return calibration
     return dataclasses.replace(calibration, interference=found)
+
+
+def encounter_budget(source: RunFolder, experiment: Experiment, geometry: Geometry) -> dict:
+    """What the poses of a 3D run folder tell of its encounters beyond the calibration's counts:
+    ``encounters_by_size`` (``pfsm.calibration.encounters_by_size``: how often a cluster of each size is found,
+    against the detection-area law) and, for a controller with a searching behaviour, ``time_budget``: the
+    shares of robot-time spent searching, with clusters (the runs of records out of searching that hold an
+    encounter, ``pfsm.calibration.handling_episodes``) and otherwise (walls, robots, deadlocks), and the
+    seconds an encounter takes, without and with a seed.
+
+    Raises:
+      UserError: for a folder without readable poses.
+    """
+    from controllers.api import SEARCHING
+    from experiments.records import read_poses
+    from experiments.runner.replication import replication_world
+    from mjsim.clusters import measure
+
+    world, _, _ = replication_world(experiment, 0)
+    model = world.model
+    columns = [model.jnt_qposadr[model.body_jntadr[b]] for b in world.seed_body_ids]
+    encounters = source.table("encounters.csv")
+    sizes = experiment.seeds + 2
+    found, cluster_seconds = np.zeros((2, sizes)), np.zeros((2, sizes))
+    records, searched, handled = 0, 0, 0
+    lengths: list[list[float]] = [[], []]
+    timed = True
+    for r in source.done_replications():
+        poses = read_poses(source.replication_dir(r) / "poses.npz", experiment.robots, model.nq)
+        step = float(poses.times[1] - poses.times[0]) if len(poses.times) > 1 else 1.0
+        rows = np.flatnonzero((encounters["replication"] == r) & (encounters["cluster_size"] >= 1))
+        for i in rows:
+            found[int(encounters["carrying"][i]), int(encounters["cluster_size"][i])] += 1
+        centres = seed_centres(poses.qpos, columns, model.geom_pos[world.seed_geom_ids])
+        for t in range(len(poses.times)):
+            labels = measure(centres[t], experiment.cluster_distance).labels
+            by_size = np.bincount(np.bincount(labels[labels >= 0]), minlength=sizes)[:sizes]
+            carrying = int(np.count_nonzero(poses.carrying[t]))
+            cluster_seconds[0] += step * (experiment.robots - carrying) * by_size
+            cluster_seconds[1] += step * carrying * by_size
+        timed = timed and SEARCHING in poses.names
+        if timed:
+            searching = poses.behaviour == poses.names.index(SEARCHING)
+            with_clusters = np.zeros(searching.shape, bool)
+            for carrying in (0, 1):
+                mine = rows[encounters["carrying"][rows] == carrying]
+                spans, mask = handling_episodes(searching, poses.times,
+                                                zip(encounters["time_s"][mine], encounters["robot"][mine]))
+                lengths[carrying] += spans
+                with_clusters |= mask
+            handled += int(np.count_nonzero(with_clusters))
+            records += searching.size
+            searched += int(np.count_nonzero(searching))
+    out = {"encounters_by_size": encounters_by_size(found, cluster_seconds, geometry)}
+    if timed and records:
+        out["time_budget"] = {"searching": searched / records, "with_clusters": handled / records,
+                              "otherwise": (records - searched - handled) / records,
+                              "seconds_per_encounter": [float(np.mean(v)) if v else None for v in lengths],
+                              "encounters": [len(v) for v in lengths]}
+    return out
+
+
+def seed_centres(qpos: np.ndarray, columns, offsets: np.ndarray) -> np.ndarray:
+    """(T, seeds, 3) the seeds' geom centres from recorded ``qpos`` (T, nq): each seed's free joint at
+    ``columns`` (x, y, z, then its quaternion w, x, y, z), its geom at ``offsets`` (seeds, 3) in its body."""
+    joints = qpos[:, np.add.outer(columns, np.arange(7))]
+    w, u = joints[..., 3:4], joints[..., 4:7]
+    twice = 2 * np.cross(u, offsets)
+    return joints[..., :3] + offsets + w * twice + np.cross(u, twice)
 
 
 def interference_records(source: RunFolder, experiment: Experiment) -> list[interference.Replication]:
