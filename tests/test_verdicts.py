@@ -98,3 +98,67 @@ def test_the_five_replications_claim_weighs_five_whatever_the_number_run(tmp_pat
     five = next(c for c in claims.check_all(plan, curves) if c.paper.startswith("Five replications"))
     assert five.results["3d"][0] is False, five.results
     assert "fig13_long" not in five.runs(plan)  # the paper's long experiment had three
+
+
+class GivenRedraw:
+    """A stand-in for ``verdicts.CalibratedRedraw`` that gives the same curves in every resample."""
+
+    def __init__(self, makes, curves):
+        self.makes, self.curves = frozenset(makes), curves
+
+    def __call__(self, rng):
+        return self.curves
+
+
+def test_curves_made_afresh_replace_their_resamples_and_leave_the_others_alone(tmp_path):
+    plan = load_plan(["fig10"], tmp_path)
+    names = {plan.experiments[n].seeds: n for n in plan.figures["fig10"].runs}
+
+    def figure(model, ten_seed_taus):
+        return {(model, names[10]): curve(10, ten_seed_taus), (model, names[20]): curve(20, [700.0] * 5),
+                (model, names[40]): curve(40, [900.0] * 5, gain=1.2)}
+
+    disagreeing = [60.0, 70.0, 80.0, 3000.0, 3000.0]
+    curves = {**figure("3d", disagreeing), **figure("pfsm-calibrated", disagreeing)}
+    clear = figure("pfsm-calibrated", [80.0, 90.0, 100.0, 110.0, 120.0])
+
+    def early(redraw):
+        checked = claims.check_all(plan, curves)
+        verdicts.support(plan, curves, checked, resamples=100, redraw=redraw)
+        return next(c for c in checked if c.paper.startswith("With ten seeds the real robots"))
+
+    alone, afresh, missing = early(None), early(GivenRedraw(clear, clear)), early(GivenRedraw(clear, {}))
+    assert 0.1 < alone.support["pfsm-calibrated"] < 0.9
+    assert afresh.support["pfsm-calibrated"] == 1.0
+    assert missing.support["pfsm-calibrated"] is None  # a draw that could not calibrate sits out
+    assert alone.support["3d"] == afresh.support["3d"] == missing.support["3d"]
+
+
+def test_a_calibrated_redraw_calibrates_on_a_draw_and_runs_every_calibrated_pfsm_afresh(tmp_path):
+    from test_calibration import GEOMETRY, synthetic_record
+
+    from experiments.runner.macro import CalibrationRecords, ModelSizes
+
+    plan = load_plan(["fig10"], tmp_path, replications=2, duration=120)
+    drawn = [synthetic_record(np.random.default_rng(10 + r)) for r in (0, 1)]  # two replications
+
+    def table(which, keys):
+        rows = [(r, *row) for r, record in enumerate(drawn) for row in record[which]]
+        return {key: np.array(column) for key, column in zip(("replication", *keys), zip(*rows))}
+
+    tables = {"encounters": table(0, ("carrying", "cluster_size", "outcome", "clusters_present")),
+              "occupancy": table(1, ("carrying", "n_clusters", "seeds_on_floor", "robot_seconds"))}
+    records = CalibrationRecords(experiment=plan.experiments["reference"], geometry=GEOMETRY, reach=0.12,
+                                 min_count=10, encounters=tables["encounters"], occupancy=tables["occupancy"],
+                                 poses=None, note="no poses")
+    doubled = records.calibrate([0, 0])
+    once = records.calibrate([0])
+    exposure = [c.details["exposure"]["with_seed"]["encounters"] for c in (doubled, once)]
+    assert exposure[0] == 2 * exposure[1]  # a replication drawn twice counts twice
+    assert doubled.encounter_rate == pytest.approx(once.encounter_rate)
+    redraw = verdicts.CalibratedRedraw(plan, ModelSizes.measure(), records)
+    first, second = redraw(np.random.default_rng(0)), redraw(np.random.default_rng(1))
+    assert set(first) == {("pfsm-calibrated", n) for n in plan.names("pfsm-calibrated")}  # no interference: no poses
+    for key, made in first.items():
+        assert made.replications == 2 and made.times[-1] == 120
+        assert not np.array_equal(made.values, second[key].values)

@@ -270,7 +270,9 @@ def write(path: Path, plan: Plan, curves: dict[tuple[str, str], Curve], claims: 
         add("")
         add(f"Each verdict comes with the share of {RESAMPLES} resamples in which the claim holds, each standing for "
             "other replications as many: the replications drawn again with replacement, and moved by how far the "
-            "mean of a second draw falls from theirs, as other replications scatter about the true mean "
+            "mean of a second draw falls from theirs, as other replications scatter about the true mean. The "
+            "calibrated PFSMs are made again in each: calibrated anew on the calibration setting's 3D replications "
+            "drawn with replacement, then run anew, so that their shares hold the calibration's uncertainty "
             f"(`experiments/reproduction/verdicts.py`). It *holds* from {CONFIDENT:.0%}, *fails* up to "
             f"{1 - CONFIDENT:.0%}, and is *undecided* between, where more replications would decide it "
             "(`--undecided-replications N`).")

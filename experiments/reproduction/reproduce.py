@@ -72,7 +72,7 @@ def reproduce(figures: list[str], out: Path, replications: int | None = None, du
         curves, calibration, notes, failures = _run(plan, out, sizes, pfsm, backend, jobs, address, progress,
                                                     ship_code)
         checked_claims = claims.check_all(plan, curves)
-        verdicts.support(plan, curves, checked_claims)
+        verdicts.support(plan, curves, checked_claims, redraw=_redraw(plan, sizes) if calibration else None)
         more = [n for n in verdicts.undecided_runs(plan, checked_claims)
                 if undecided_replications and plan.experiments[n].replications < undecided_replications]
         if not more:
@@ -95,6 +95,15 @@ def reproduce(figures: list[str], out: Path, replications: int | None = None, du
     report.write(path, plan, curves, checked_claims, calibration.to_dict() if calibration else None, info, sweep,
                  expected, command, time.perf_counter() - started, files, failures, notes, shares, budgets)
     return Reproduction(path, checked_claims, files, failures, time.perf_counter() - started)
+
+
+def _redraw(plan, sizes):
+    """The calibrated PFSMs made again in each resample of the verdicts, from the calibration setting's runs."""
+    from experiments.reproduction.verdicts import CalibratedRedraw
+    from experiments.runner.macro import CalibrationRecords
+
+    source = RunFolder(plan.folder("3d", plan.calibrate_on))
+    return CalibratedRedraw(plan, sizes, CalibrationRecords.read(source, sizes, plan.experiments[plan.calibrate_on]))
 
 
 def _run(plan, out: Path, sizes, pfsm, backend: str, jobs, address, progress, ship_code: bool):

@@ -16,6 +16,15 @@ of both sets). Measured on 20 December 2026: with the plain bootstrap, re-made f
 trajectories differ (another C library's maths), two of the four verdicts it called sure in 3D became
 undecided and two undecided ones sure.
 
+The calibrated PFSMs rest on the calibration setting's 3D runs as well as on their own replications. Given
+the calibration's records (``CalibratedRedraw``), each of their resamples is made afresh instead: the
+calibration setting's 3D replications drawn with replacement and calibrated on again, then every calibrated
+PFSM run again under that calibration with new seeds, as many replications as its figure has. The share then
+holds the calibration's uncertainty too. The replications calibrated on are drawn from a first draw, as
+other runs scatter about the truth that the first draw stands for: a calibration has no mean to shift. At 5
+replications that spreads a mean over them by about 1.2 standard errors (the two draws' 0.8 + 0.64 of the
+variance, each n - 1 over n of the one before), short of the sqrt 2 of the curves' resamples.
+
 A claim *holds* where that share is at least ``CONFIDENT``, *fails* where it is at most 1 - ``CONFIDENT``,
 and is *undecided at N replications* between: more replications would decide it (``khepera reproduce
 --undecided-replications N``).
@@ -26,6 +35,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import warnings
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -54,15 +64,25 @@ def resampled(curve: Curve, rng: np.random.Generator) -> Curve:
     return dataclasses.replace(curve, values=again[0], largest=again[1], clusters=again[2])
 
 
-def support(plan, curves: dict, claims: list, resamples: int = RESAMPLES, seed: int = 0) -> None:
+def support(plan, curves: dict, claims: list, resamples: int = RESAMPLES, seed: int = 0,
+            redraw: CalibratedRedraw | None = None) -> None:
     """Set each claim's ``support`` (model: share of resamples in which it holds, of those it could be
-    checked in) and ``replications`` (model: the fewest replications of the 3D or PFSM runs it rests on)."""
+    checked in) and ``replications`` (model: the fewest replications of the 3D or PFSM runs it rests on).
+
+    ``redraw`` (``CalibratedRedraw``) gives the curves it makes afresh for a resample, in place of resampling
+    them; where it gives none for a curve it makes, that curve sits the resample out."""
     from experiments.reproduction.claims import check_all
 
-    rng = np.random.default_rng(seed)
+    # the redraws draw from a stream of their own: the other curves' resamples stay those made without them
+    rng, redraw_rng = np.random.default_rng(seed), np.random.default_rng([seed, 1])
     held = [{model: [] for model in claim.results} for claim in claims]
     for _ in range(resamples):
-        again = check_all(plan, {key: resampled(curve, rng) for key, curve in curves.items()})
+        drawn = {key: resampled(curve, rng) for key, curve in curves.items()}
+        if redraw:
+            fresh = redraw(redraw_rng)
+            drawn = {key: fresh.get(key, curve) for key, curve in drawn.items()
+                     if key in fresh or key not in redraw.makes}
+        again = check_all(plan, drawn)
         for tally, claim in zip(held, again):
             for model, (holds, _) in claim.results.items():
                 if holds is not None and model in tally:
@@ -72,6 +92,46 @@ def support(plan, curves: dict, claims: list, resamples: int = RESAMPLES, seed: 
         for model in claim.results:
             counts = [curves[(model, name)].replications for name in claim.runs(plan) if (model, name) in curves]
             claim.replications[model] = min(counts) if counts else None
+
+
+@dataclass(frozen=True)
+class CalibratedRedraw:
+    """For ``support``: the calibrated PFSMs' curves as another calibration and other PFSM replications would
+    give them (the module's docstring), from the calibration setting's ``records``
+    (``experiments.runner.macro.CalibrationRecords``) and the model sizes."""
+
+    plan: object
+    sizes: object
+    records: object
+
+    @property
+    def makes(self) -> frozenset:
+        """The curves it gives: (model, name) of every calibrated PFSM of the plan."""
+        return frozenset((model, name) for model in ("pfsm-calibrated", "pfsm-interference")
+                         for name in self.plan.names(model))
+
+    def __call__(self, rng: np.random.Generator) -> dict:
+        """The curves of one draw; none where the draw holds too few encounters to calibrate on."""
+        from experiments.reproduction.plan import model_experiment
+        from experiments.runner.macro import pfsm_model, simulate_pfsm
+
+        replications = self.records.replications
+        n = len(replications)
+        try:  # a draw from a draw: about the truth as the first stands for it (the module's docstring)
+            calibration = self.records.calibrate(rng.choice(rng.choice(replications, n), n).tolist())
+        except ValueError:
+            return {}
+        curves = {}
+        for model, name in sorted(self.makes):
+            if model == "pfsm-interference" and calibration.interference is None:
+                continue
+            experiment = dataclasses.replace(model_experiment(model, self.plan.experiments[name]),
+                                             seed=int(rng.integers(2 ** 31)))
+            run = simulate_pfsm(experiment, pfsm_model(experiment, self.sizes, calibration))
+            curves[(model, name)] = Curve(times=run.times, values=run.mean_cluster_size, robots=experiment.robots,
+                                          seeds=experiment.seeds, largest=run.largest_cluster,
+                                          clusters=run.n_clusters)
+        return curves
 
 
 def undecided_runs(plan, claims: list) -> list[str]:

@@ -265,47 +265,108 @@ def save_pfsm(folder: RunFolder, records: Records) -> None:
 
 
 def calibrate_from(source: RunFolder, sizes: ModelSizes, experiment: Experiment, min_count: int = 10) -> Calibration:
-    """The PFSM's calibration estimated from a finished 3D run folder's encounters and occupancy.
+    """The PFSM's calibration estimated from a finished 3D run folder's encounters and occupancy, with what its
+    poses tell beside them (``encounter_budget``) and the interference where they allow it.
 
     Raises:
       UserError: for a folder that is not a finished 3D run of a controller reporting its decisions, or
         whose records cannot be read or calibrated on.
     """
-    if isinstance(min_count, bool) or not isinstance(min_count, int) or min_count < 1:
-        raise UserError(f"--min-count must be a whole number of at least 1, not {min_count!r}")
-    meta = source.metadata()
-    if meta["simulator"] != "3d":
-        raise UserError(f"{source.path} is a PFSM run; calibrate from a 3D run folder (khepera run)")
-    if meta.get("status") != "finished":
-        raise UserError(f"{source.path} is not a finished run (its run.json says {meta.get('status')!r}); "
-                        f"run it again to finish it, then calibrate from it")
-    if meta.get("encounters_from", "decisions") != "decisions":
-        raise UserError(f"The controller of {source.path} reports no decisions, so its encounters hold no cluster "
-                        f"found and left; the PFSM cannot be calibrated from it")
-    encounters, occupancy = source.table("encounters.csv"), source.table("occupancy.csv")
-    run_experiment = Experiment.from_dict(meta["experiment"], f"{source.path}/run.json")
-    geometry = sizes.geometry(experiment.pfsm_options(), run_experiment.arena, run_experiment.seeds)
+    records = CalibrationRecords.read(source, sizes, experiment, min_count)
     try:
-        calibration = calibrate(zip(encounters["carrying"], encounters["cluster_size"], encounters["outcome"],
-                                    encounters["clusters_present"]),
-                                zip(occupancy["carrying"], occupancy["n_clusters"], occupancy["seeds_on_floor"],
-                                    occupancy["robot_seconds"]),
-                                geometry, run_experiment.arena ** 2, min_count=min_count)
+        calibration = records.calibrate()
     except ValueError as error:
         raise UserError(f"Cannot calibrate from {source.path}: {error}")
+    meta = source.metadata()
     calibration.details["source"] = {"folder": str(source.path), "experiment": meta["experiment"],
                                      "replications": meta.get("replications_done")}
-    try:  # optional, as interference below
-        calibration.details.update(encounter_budget(source, run_experiment, geometry))
+    try:  # optional, as the interference
+        calibration.details.update(encounter_budget(source, records.experiment, records.geometry))
     except UserError as error:
         calibration.details["encounter_budget_note"] = str(error).rstrip(".")
-    try:  # optional: runs of one robot, or a folder without readable poses, still calibrate the rest
-        found = interference.measure(interference_records(source, run_experiment), calibration.construction,
-                                     calibration.destruction, geometry, run_experiment.arena ** 2, sizes.robot_reach)
-    except (UserError, ValueError) as error:
-        calibration.details["interference_note"] = str(error).rstrip(".")
-        return calibration
-    return dataclasses.replace(calibration, interference=found)
+    return calibration
+
+
+@dataclass(frozen=True)
+class CalibrationRecords:
+    """What a finished 3D run folder holds that a calibration is estimated from, read once: to calibrate on
+    all its replications, or on any draw of them (``calibrate``). ``poses``: each replication's records for
+    the interference (``interference_records``), or None with the reason in ``note``."""
+
+    experiment: Experiment  # the run's own
+    geometry: Geometry
+    reach: float  # m, centre to centre: where a robot is near another
+    min_count: int
+    encounters: dict
+    occupancy: dict
+    poses: dict | None
+    note: str = ""
+
+    @classmethod
+    def read(cls, source: RunFolder, sizes: ModelSizes, experiment: Experiment, min_count: int = 10
+             ) -> "CalibrationRecords":
+        """Raises UserError for a folder that is not a finished 3D run of a controller reporting its decisions,
+        or whose records cannot be read."""
+        if isinstance(min_count, bool) or not isinstance(min_count, int) or min_count < 1:
+            raise UserError(f"--min-count must be a whole number of at least 1, not {min_count!r}")
+        meta = source.metadata()
+        if meta["simulator"] != "3d":
+            raise UserError(f"{source.path} is a PFSM run; calibrate from a 3D run folder (khepera run)")
+        if meta.get("status") != "finished":
+            raise UserError(f"{source.path} is not a finished run (its run.json says {meta.get('status')!r}); "
+                            f"run it again to finish it, then calibrate from it")
+        if meta.get("encounters_from", "decisions") != "decisions":
+            raise UserError(f"The controller of {source.path} reports no decisions, so its encounters hold no "
+                            f"cluster found and left; the PFSM cannot be calibrated from it")
+        run_experiment = Experiment.from_dict(meta["experiment"], f"{source.path}/run.json")
+        poses, note = None, ""
+        try:  # optional: a folder without readable poses still calibrates the rest
+            poses = dict(zip(source.done_replications(), interference_records(source, run_experiment)))
+        except UserError as error:
+            note = str(error).rstrip(".")
+        recorded = sorted({int(r) for r in source.table("occupancy.csv")["replication"]})
+        if poses is not None and sorted(poses) != recorded:
+            poses, note = None, f"{source.path} holds poses for replications {sorted(poses)}, not {recorded}"
+        return cls(experiment=run_experiment,
+                   geometry=sizes.geometry(experiment.pfsm_options(), run_experiment.arena, run_experiment.seeds),
+                   reach=sizes.robot_reach, min_count=min_count, encounters=source.table("encounters.csv"),
+                   occupancy=source.table("occupancy.csv"), poses=poses, note=note)
+
+    @property
+    def replications(self) -> list[int]:
+        """The replications recorded, in order."""
+        return sorted({int(r) for r in self.occupancy["replication"]})
+
+    def calibrate(self, replications: list[int] | None = None) -> Calibration:
+        """The calibration on ``replications`` (default: all; a replication given twice counts twice), with
+        the interference where the poses allow it (otherwise the reason is its details' ``interference_note``).
+
+        Raises:
+          ValueError: where they hold too few encounters to estimate a table.
+        """
+        def rows(table):
+            if replications is None:
+                return np.arange(len(table["replication"]))
+            return np.concatenate([np.flatnonzero(table["replication"] == r) for r in replications])
+
+        e, o = rows(self.encounters), rows(self.occupancy)
+        surface = self.experiment.arena ** 2
+        calibration = calibrate(zip(self.encounters["carrying"][e], self.encounters["cluster_size"][e],
+                                    self.encounters["outcome"][e], self.encounters["clusters_present"][e]),
+                                zip(self.occupancy["carrying"][o], self.occupancy["n_clusters"][o],
+                                    self.occupancy["seeds_on_floor"][o], self.occupancy["robot_seconds"][o]),
+                                self.geometry, surface, min_count=self.min_count)
+        if self.poses is None:
+            calibration.details["interference_note"] = self.note
+            return calibration
+        drawn = [self.poses[r] for r in (self.replications if replications is None else replications)]
+        try:  # runs of one robot, or in which no robot came near another, still calibrate the rest
+            found = interference.measure(drawn, calibration.construction, calibration.destruction, self.geometry,
+                                         surface, self.reach)
+        except ValueError as error:
+            calibration.details["interference_note"] = str(error).rstrip(".")
+            return calibration
+        return dataclasses.replace(calibration, interference=found)
 
 
 def encounter_budget(source: RunFolder, experiment: Experiment, geometry: Geometry) -> dict:
