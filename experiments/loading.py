@@ -99,7 +99,7 @@ def load(spec: str, texts: Mapping[str, str] | None = None, what: str = "code"):
     path = source_file(spec)
     if path is None:
         try:
-            module = importlib.import_module(where)
+            module = _import(where)
         except ModuleNotFoundError as error:
             raise LoadError(f"There is no module '{error.name}' for the {what} '{spec}'")
         except Exception as error:
@@ -112,6 +112,24 @@ def load(spec: str, texts: Mapping[str, str] | None = None, what: str = "code"):
         return getattr(module, name)
     except AttributeError:
         raise LoadError(f"{where} defines no '{name}' for the {what} '{spec}'")
+
+
+def _import(name: str) -> types.ModuleType:
+    """The module ``name`` as Python imports it or, failing that, from the current folder, as ``python -m``
+    would find it there. The folder is on the module search path only while that import runs: left there,
+    a folder of its own named like one of the project's packages (a reproduction's ``pfsm/``) would stand
+    for it in every later import."""
+    try:
+        return importlib.import_module(name)
+    except ModuleNotFoundError as error:
+        here = str(Path.cwd())
+        if error.name != name.partition(".")[0] or here in sys.path or "" in sys.path:
+            raise
+    sys.path.insert(0, here)
+    try:
+        return importlib.import_module(name)
+    finally:
+        sys.path.remove(here)
 
 
 def _run_file(path: Path, text: str, what: str) -> types.ModuleType:

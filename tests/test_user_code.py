@@ -214,3 +214,31 @@ def test_a_changed_controller_file_is_another_experiment(user_folder, tmp_path):
     (lab / "spin.py").write_text(CONTROLLER.replace("turning = 15", "turning = 16"))
     with pytest.raises(UserError, match="sources differ"):
         run_3d(experiment, tmp_path / "out", progress=False, pictures=False)
+
+
+def test_a_module_in_the_current_folder_loads_by_its_name_and_leaves_the_search_path_alone(tmp_path, monkeypatch):
+    from experiments import loading
+
+    (tmp_path / "my_lab_walker.py").write_text("class Walker:\n    pass\n")
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(sys, "path", [p for p in sys.path if p not in ("", str(tmp_path))])
+    before = list(sys.path)
+    assert loading.load("my_lab_walker:Walker").__name__ == "Walker"
+    assert sys.path == before
+    with pytest.raises(loading.LoadError, match="no module 'no_such_lab_module'"):
+        loading.load("no_such_lab_module:Walker")
+
+
+def test_the_command_works_from_a_folder_that_holds_folders_named_like_the_projects_packages(tmp_path):
+    """A reproduction's output folder holds ``pfsm/``: run from there, the command must not import it."""
+    from pathlib import Path
+
+    for name in ("pfsm", "experiments", "mjsim", "controllers"):
+        (tmp_path / name).mkdir()
+    command = Path(sys.executable).parent / "khepera"
+    if not command.exists():
+        pytest.skip("the khepera console script is not installed beside this interpreter")
+    result = subprocess.run([str(command), "pfsm", "--duration", "60", "--replications", "2", "--out", "o"],
+                            capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    assert result.returncode == 0, result.stderr
+    assert (tmp_path / "o" / "timeseries.csv").exists()

@@ -241,8 +241,6 @@ def main(argv: list[str] | None = None) -> argparse.Namespace:
     """Run the command line ``argv`` (default: the process's); its parsed arguments."""
     argv = sys.argv[1:] if argv is None else argv
     args = build_parser().parse_args(_join_negative_values(list(argv)))
-    if "" not in sys.path and os.getcwd() not in sys.path:
-        sys.path.insert(0, os.getcwd())  # a controller's module in the current folder, as python -m finds it
     _stop_on_sigterm()
     try:
         args.handler(args)
