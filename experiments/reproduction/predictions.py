@@ -29,7 +29,10 @@ def expected_errors(plan, sizes, calibration, curves) -> list[dict]:
     """How far each PFSM lies from the 3D mean, for every setting the figures hold (``largest_error``, to the
     end of the 3D runs): "paper", "calibrated" and "interference" (the calibrated PFSM at the setting's
     interference), the expected curves (the means of ``EXPECTED_REPLICATIONS`` replications, so that the
-    PFSM's own spread drops out), and "plotted", the calibrated PFSM's replications of the figures."""
+    PFSM's own spread drops out), and "plotted", the calibrated PFSM's replications of the figures; and
+    "pickups": per robot by the end, the 3D runs' mean and each PFSM's expected (by its label)."""
+    from experiments.records import RunFolder, timeseries_arrays
+
     rows = []
     for name in plan.names("pfsm-calibrated"):
         three_d = curves.get(("3d", name))
@@ -38,6 +41,8 @@ def expected_errors(plan, sizes, calibration, curves) -> list[dict]:
         experiment = plan.experiments[name]
         end = float(three_d.times[-1])
         row = {"name": name, "calibrated_on": name == plan.calibrate_on}
+        _, three_d_columns = timeseries_arrays(RunFolder(plan.folder("3d", name)))
+        row["pickups"] = {"3d": float(three_d_columns["pickups"][:, -1].mean()) / experiment.robots}
         interfering = model_experiment("pfsm-interference", experiment)
         for label, model in (("paper", pfsm_model(experiment, sizes)),
                              ("calibrated", pfsm_model(experiment, sizes, calibration) if calibration else None),
@@ -48,6 +53,7 @@ def expected_errors(plan, sizes, calibration, curves) -> list[dict]:
             records = model.simulate(end, EXPECTED_REPLICATIONS, experiment.seed, 60.0)
             mean = np.nanmean(records.mean_cluster_size, axis=0)
             row[label] = largest_error(lambda t: mean[int(round(t / 60))], three_d, end)
+            row["pickups"][label] = float(records.pickups[:, -1].mean()) / experiment.robots
         if "interference" in row:  # the 3D mean's own standard error where the interference PFSM is worst
             t = row["interference"][1]
             row["noise"] = three_d.at(t, three_d.sd) / np.sqrt(three_d.replications) / three_d.at(t)

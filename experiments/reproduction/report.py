@@ -238,7 +238,7 @@ def write(path: Path, plan: Plan, curves: dict[tuple[str, str], Curve], claims: 
                               for row, long in judged if long) + ".")
                 add("")
         if budgets:
-            _time_budgets(add, budgets)
+            _time_budgets(add, budgets, {row["name"]: row["pickups"] for row in expected})
     following = [(n, curves.get(("pfsm", n)), curves.get(("pfsm-following", n))) for n in plan.names("pfsm-following")]
     following = [(n, a, b) for n, a, b in following if a is not None and b is not None]
     if following:
@@ -334,21 +334,27 @@ def _encounters_by_size(add, calibration: dict) -> None:
         add("")
 
 
-def _time_budgets(add, budgets: list[dict]) -> None:
-    """Where each 3D setting's robots spent their time: what the PFSM's constant rates leave out."""
+def _time_budgets(add, budgets: list[dict], pickups: dict) -> None:
+    """Where each 3D setting's robots spent their time: what the PFSM's constant rates leave out; beside it
+    the pick-ups per robot by the end, in 3D and as the PFSM with interference expects them."""
     add("Where the 3D robots' time went, setting by setting (the shares of robot-time, from the poses every "
         "second, as for the calibration runs above). The calibrated PFSM's encounter rates are per robot-second, "
         "whatever share of it goes to clusters or to walls and other robots: it takes every setting's robots to "
-        "share their time as the calibration runs' did.")
+        "share their time as the calibration runs' did. Beside it, the pick-ups per robot by the end of the 3D "
+        "runs, in 3D and as the PFSM with interference expects them (its mean over "
+        f"{EXPECTED_REPLICATIONS} replications):")
     add("")
     add("| configuration | robots | seeds | surface (m^2) | searching | with clusters | otherwise | "
-        "s per encounter, without / with a seed |")
-    add("|---|---|---|---|---|---|---|---|")
+        "s per encounter, without / with a seed | pick-ups per robot, 3D / PFSM |")
+    add("|---|---|---|---|---|---|---|---|---|")
     for row in budgets:
         per = row["seconds_per_encounter"]
+        made = pickups.get(row["name"], {})
+        taken = (f"{made['3d']:.1f} / {made['interference']:.1f}" if "interference" in made else "-")
         add(f"| `{row['name']}`{' (calibrated on)' if row['calibrated_on'] else ''} | {row['robots']} | "
             f"{row['seeds']} | {row['surface']:.2f} | {row['searching']:.0%} | {row['with_clusters']:.0%} | "
-            f"{row['otherwise']:.0%} | " + " / ".join("-" if v is None else f"{v:.1f}" for v in per) + " |")
+            f"{row['otherwise']:.0%} | " + " / ".join("-" if v is None else f"{v:.1f}" for v in per)
+            + f" | {taken} |")
     add("")
 
 
