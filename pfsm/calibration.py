@@ -21,6 +21,7 @@ Encounters with a cluster called an obstacle count as found and left, as in the 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -267,3 +268,49 @@ def encounters_by_size(found, cluster_seconds, geometry: Geometry) -> list[dict]
                           "rate": rate, "relative": rate / single[c] if rate is not None and single[c] > 0 else None}
         rows.append(row)
     return rows
+
+
+def spread_about(estimate: Calibration, drawn: Calibration, factor: float) -> Calibration:
+    """``drawn`` taken ``factor`` times as far from ``estimate`` as it lies: every rate and factor on a log
+    scale, every share on a logit scale, the fits' constants as they are (kept at 0 or more). A quantity that
+    is 0 (or a share that is 1) in either, or the same in both, stays the drawn one, and so does a size only
+    ``drawn`` has.
+
+    With factor sqrt(2 n / (n - 1)), a calibration drawn from n replications with replacement stands for one
+    of another n replications: its spread about ``estimate`` is then that of two independent sets'
+    difference (``experiments.reproduction.verdicts``)."""
+    def rate(e, d):
+        return d if e <= 0 or d <= 0 or d == e else float(math.exp(math.log(e) + factor * (math.log(d) - math.log(e))))
+
+    def share(e, d):
+        if not (0 < e < 1 and 0 < d < 1) or d == e:
+            return d
+        logit = lambda p: math.log(p / (1 - p))  # noqa: E731
+        return float(1 / (1 + math.exp(-(logit(e) + factor * (logit(d) - logit(e))))))
+
+    def pair(e, d, each):
+        return tuple(each(a, b) for a, b in zip(e, d))
+
+    def table(e: Table, d: Table) -> Table:
+        given = tuple(share(e.given[n], p) if n < len(e.given) and math.isfinite(e.given[n]) and math.isfinite(p)
+                      else p for n, p in enumerate(d.given))
+        fit = InverseLinear(max(0.0, e.fit.a + factor * (d.fit.a - e.fit.a)),
+                            max(0.0, e.fit.b + factor * (d.fit.b - e.fit.b)))
+        return Table(name=d.name, given=given, fit=fit)
+
+    interference = drawn.interference
+    if interference is not None and estimate.interference is not None:
+        e = estimate.interference
+        interference = dataclasses.replace(
+            interference, share=share(e.share, interference.share),
+            rate_alone=pair(e.rate_alone, interference.rate_alone, rate),
+            rate_near=pair(e.rate_near, interference.rate_near, rate),
+            lone_alone=rate(e.lone_alone, interference.lone_alone),
+            lone_near=rate(e.lone_near, interference.lone_near),
+            construction_factor=pair(e.construction_factor, interference.construction_factor, rate),
+            destruction_factor=pair(e.destruction_factor, interference.destruction_factor, rate))
+    return dataclasses.replace(drawn, construction=table(estimate.construction, drawn.construction),
+                               destruction=table(estimate.destruction, drawn.destruction),
+                               encounter_rate=pair(estimate.encounter_rate, drawn.encounter_rate, rate),
+                               lone_drop_rate=rate(estimate.lone_drop_rate, drawn.lone_drop_rate),
+                               interference=interference)

@@ -177,3 +177,28 @@ def test_seed_centres_from_recorded_qpos_are_mujocos_geom_centres():
     mujoco.mj_forward(model, data)
     centres = seed_centres(data.qpos[None], columns, model.geom_pos[world.seed_geom_ids])
     assert np.allclose(centres[0], data.geom_xpos[world.seed_geom_ids], atol=1e-12)
+
+
+def test_a_drawn_calibration_is_spread_about_the_estimate_on_log_and_logit_scales():
+    import dataclasses
+    import math
+
+    from pfsm.calibration import spread_about
+
+    estimate = calibrate(*synthetic_record(np.random.default_rng(1)), GEOMETRY, SURFACE)
+    drawn = dataclasses.replace(estimate, encounter_rate=(estimate.encounter_rate[0] * 1.2, 0.0),
+                                lone_drop_rate=estimate.lone_drop_rate / 2)
+    given = list(drawn.construction.given)
+    given[2] = 0.6
+    drawn = dataclasses.replace(drawn, construction=dataclasses.replace(drawn.construction, given=tuple(given)))
+    spread = spread_about(estimate, drawn, 2.0)
+    assert spread.encounter_rate[0] == pytest.approx(estimate.encounter_rate[0] * 1.44)
+    assert spread.encounter_rate[1] == 0.0  # a rate at 0 stays the drawn one
+    assert spread.lone_drop_rate == pytest.approx(estimate.lone_drop_rate / 4)
+    logit = lambda p: math.log(p / (1 - p))  # noqa: E731
+    e = estimate.construction.given[2]
+    assert logit(spread.construction.given[2]) == pytest.approx(logit(e) + 2 * (logit(0.6) - logit(e)))
+    same = spread.destruction  # nothing drawn away from it
+    assert np.array_equal(same.given, estimate.destruction.given, equal_nan=True)
+    assert same.fit == estimate.destruction.fit
+    assert spread_about(estimate, drawn, 1.0).encounter_rate == drawn.encounter_rate

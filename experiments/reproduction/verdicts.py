@@ -20,10 +20,9 @@ The calibrated PFSMs rest on the calibration setting's 3D runs as well as on the
 the calibration's records (``CalibratedRedraw``), each of their resamples is made afresh instead: the
 calibration setting's 3D replications drawn with replacement and calibrated on again, then every calibrated
 PFSM run again under that calibration with new seeds, as many replications as its figure has. The share then
-holds the calibration's uncertainty too. The replications calibrated on are drawn from a first draw, as
-other runs scatter about the truth that the first draw stands for: a calibration has no mean to shift. At 5
-replications that spreads a mean over them by about 1.2 standard errors (the two draws' 0.8 + 0.64 of the
-variance, each n - 1 over n of the one before), short of the sqrt 2 of the curves' resamples.
+holds the calibration's uncertainty too. As with the curves, a draw's calibration is taken sqrt(2 n / (n - 1))
+times as far from the calibration on all the replications as it lies (``pfsm.calibration.spread_about``:
+rates on a log scale, shares on a logit scale), so that it spreads as another set of 3D runs would.
 
 A claim *holds* where that share is at least ``CONFIDENT``, *fails* where it is at most 1 - ``CONFIDENT``,
 and is *undecided at N replications* between: more replications would decide it (``khepera reproduce
@@ -33,6 +32,7 @@ and is *undecided at N replications* between: more replications would decide it 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import warnings
 from dataclasses import dataclass
@@ -40,6 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from experiments.reproduction.curves import Curve
+from pfsm.calibration import spread_about
 
 RESAMPLES = 400
 CONFIDENT = 0.9
@@ -104,6 +105,11 @@ class CalibratedRedraw:
     sizes: object
     records: object
 
+    @functools.cached_property
+    def estimate(self):
+        """The calibration on every replication, which the draws are spread about."""
+        return self.records.calibrate()
+
     @property
     def makes(self) -> frozenset:
         """The curves it gives: (model, name) of every calibrated PFSM of the plan."""
@@ -117,10 +123,11 @@ class CalibratedRedraw:
 
         replications = self.records.replications
         n = len(replications)
-        try:  # a draw from a draw: about the truth as the first stands for it (the module's docstring)
-            calibration = self.records.calibrate(rng.choice(rng.choice(replications, n), n).tolist())
+        try:
+            drawn = self.records.calibrate(rng.choice(replications, n).tolist())
         except ValueError:
             return {}
+        calibration = spread_about(self.estimate, drawn, math.sqrt(2 * n / (n - 1))) if n > 1 else drawn
         curves = {}
         for model, name in sorted(self.makes):
             if model == "pfsm-interference" and calibration.interference is None:
