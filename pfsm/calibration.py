@@ -280,7 +280,9 @@ def spread_about(estimate: Calibration, drawn: Calibration, factor: float) -> Ca
     of another n replications: its spread about ``estimate`` is then that of two independent sets'
     difference (``experiments.reproduction.verdicts``)."""
     def rate(e, d):
-        return d if e <= 0 or d <= 0 or d == e else float(math.exp(math.log(e) + factor * (math.log(d) - math.log(e))))
+        if e <= 0 or d <= 0 or d == e:
+            return d
+        return float(math.exp(math.log(e) + factor * (math.log(d) - math.log(e))))
 
     def share(e, d):
         if not (0 < e < 1 and 0 < d < 1) or d == e:

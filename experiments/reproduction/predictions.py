@@ -67,7 +67,6 @@ def expected_errors(plan, sizes, calibration, curves) -> list[dict]:
 def interference_shares(plan, sizes, calibration) -> list[dict]:
     """For every 3D setting of the plan, the share of robot-time near another robot measured in its runs and
     the share the calibration's law gives (``pfsm.interference``): the check of that law."""
-    from experiments.records import RunFolder
     from experiments.runner.macro import interference_records
     from pfsm.interference import share_near
 
@@ -75,11 +74,7 @@ def interference_shares(plan, sizes, calibration) -> list[dict]:
         return []
     law = calibration.interference
     rows = []
-    for name in plan.names("3d"):
-        folder = RunFolder(plan.folder("3d", name))
-        if not folder.exists() or folder.metadata().get("status") != "finished":
-            continue
-        experiment = plan.experiments[name]
+    for name, folder, experiment in _finished_3d(plan):
         measured = share_near(interference_records(folder, experiment), law.distance)
         rows.append({"name": name, "robots": experiment.robots, "surface": experiment.arena ** 2,
                      "measured": measured, "law": law.share_at(experiment.robots, experiment.arena ** 2),
@@ -90,21 +85,26 @@ def interference_shares(plan, sizes, calibration) -> list[dict]:
 def time_budgets(plan, sizes) -> list[dict]:
     """For every finished 3D setting of the plan, where its robots' time went and how long an encounter took
     (``experiments.runner.macro.encounter_budget``): what the PFSM's constant rates leave out."""
-    from experiments.records import RunFolder
     from experiments.runner.macro import encounter_budget
 
     rows = []
-    for name in plan.names("3d"):
-        folder = RunFolder(plan.folder("3d", name))
-        if not folder.exists() or folder.metadata().get("status") != "finished":
-            continue
-        experiment = plan.experiments[name]
+    for name, folder, experiment in _finished_3d(plan):
         geometry = sizes.geometry(experiment.pfsm_options(), experiment.arena, experiment.seeds)
         budget = encounter_budget(folder, experiment, geometry).get("time_budget")
         if budget:
             rows.append({"name": name, "robots": experiment.robots, "seeds": experiment.seeds,
                          "surface": experiment.arena ** 2, "calibrated_on": name == plan.calibrate_on, **budget})
     return rows
+
+
+def _finished_3d(plan):
+    """(name, folder, experiment) of every 3D setting of the plan whose run folder is finished."""
+    from experiments.records import RunFolder
+
+    for name in plan.names("3d"):
+        folder = RunFolder(plan.folder("3d", name))
+        if folder.exists() and folder.metadata().get("status") == "finished":
+            yield name, folder, plan.experiments[name]
 
 
 SWEEP = (0.0, 0.01, 0.02, 0.05, 0.11, 0.2)

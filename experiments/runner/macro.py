@@ -319,18 +319,18 @@ class CalibrationRecords:
             raise UserError(f"The controller of {source.path} reports no decisions, so its encounters hold no "
                             f"cluster found and left; the PFSM cannot be calibrated from it")
         run_experiment = Experiment.from_dict(meta["experiment"], f"{source.path}/run.json")
-        poses, note = None, ""
+        records = cls(experiment=run_experiment,
+                      geometry=sizes.geometry(experiment.pfsm_options(), run_experiment.arena, run_experiment.seeds),
+                      reach=sizes.robot_reach, min_count=min_count, encounters=source.table("encounters.csv"),
+                      occupancy=source.table("occupancy.csv"), poses=None)
         try:  # optional: a folder without readable poses still calibrates the rest
             poses = dict(zip(source.done_replications(), interference_records(source, run_experiment)))
         except UserError as error:
-            note = str(error).rstrip(".")
-        recorded = sorted({int(r) for r in source.table("occupancy.csv")["replication"]})
-        if poses is not None and sorted(poses) != recorded:
-            poses, note = None, f"{source.path} holds poses for replications {sorted(poses)}, not {recorded}"
-        return cls(experiment=run_experiment,
-                   geometry=sizes.geometry(experiment.pfsm_options(), run_experiment.arena, run_experiment.seeds),
-                   reach=sizes.robot_reach, min_count=min_count, encounters=source.table("encounters.csv"),
-                   occupancy=source.table("occupancy.csv"), poses=poses, note=note)
+            return dataclasses.replace(records, note=str(error).rstrip("."))
+        if sorted(poses) != records.replications:
+            return dataclasses.replace(records, note=f"{source.path} holds poses for replications {sorted(poses)}, "
+                                                     f"not {records.replications}")
+        return dataclasses.replace(records, poses=poses)
 
     @property
     def replications(self) -> list[int]:
