@@ -7,10 +7,13 @@ renderer, or ``PlanScale`` for a photograph whose scale is given). It finds the 
 1. seed pixels by colour (wood: hue 15 to 70 degrees, saturated enough, bright enough), inside the arena;
 2. the robots' grippers by colour (the fingers dark red, the arm anodised blue): a seed that touches one in
    the picture is *at a gripper*, in its fingers' grasp or under its arm. A picture read alone leaves it
-   out; a tracker (``SeedTracker``) asks whether its top shows lit from above (``Sighting.top_lit``): a
-   seed standing on the floor turns its flat top to the light, a seed the arm holds up turns its shaded
-   side. At a gripper a seed an arm covers in part is found too, as a *piece* (too little of it shows to
-   find its core: step 3), the lit pieces an arm cuts its top into taken together;
+   out; a tracker (``SeedTracker``) asks two things of it. Does its top show lit from above
+   (``Sighting.top_lit``)? A seed standing on the floor turns its flat top to the light, a seed the arm
+   holds up turns its shaded side. Is its gripper raised (``Sighting.raised``)? A raised arm turns its
+   fingers' faces to the camera along the seed they hold; a lowered arm's fingers hang under its bar, about
+   a seed that still stands on the floor (in the grasp before a lift, or just set down) with its top in
+   the bar's shadow. At a gripper a seed an arm covers in part is found too, as a *piece* (too little of it
+   shows to find its core: step 3), the lit pieces an arm cuts its top into taken together;
 3. each blob of seed pixels is split into seeds by the peaks of its distance transform (its local maxima
    at least ``CORE`` of a seed's radius from the blob's edge): touching seeds share a blob but not a peak,
    while peaks joined by a crest that stays high are one seed. A single peak is a standing seed seen from
@@ -49,6 +52,8 @@ STANDING_TOP, LYING_TOP = 0.025, 0.016  # m: the height of the top a camera abov
 PIECE = 0.15  # of a seed's disc: the least of a seed an arm may leave in sight at a gripper and it still be found
 SPECK = 0.03  # of a seed's disc: wood smaller than this is no seed, nor a piece of one
 TOP_LIT_VALUE, TOP_LIT_SHARE = 0.85, 0.6  # a top lit from above: this share of a seed's wood at least this bright
+RAISED_FINGERS = 0.3  # of a seed's disc: this much finger near a seed at a gripper, its arm is raised
+RAISED_REACH = 2.5  # seed radii: "near" is within the square this many radii about the seed, each way
 
 
 @dataclass(frozen=True)
@@ -104,13 +109,21 @@ class Seen:
 class Sighting:
     """A seed as one picture shows it (``detect_seeds``): the seed, whether it touches a gripper in the
     picture, whether its top shows lit from above (most of its wood at least ``TOP_LIT_VALUE`` bright: a seed
-    standing on the floor; one held up shows its shaded side), and whether it is a piece (a seed at a gripper
-    that an arm or a finger covers so that no core of it shows)."""
+    standing on the floor; one held up shows its shaded side), whether it is a piece (a seed at a gripper
+    that an arm or a finger covers so that no core of it shows), and, at a gripper, whether that gripper is
+    raised (at least ``RAISED_FINGERS`` of a seed's disc of finger pixels near it: a raised arm shows its
+    fingers' faces along the seed it holds, a lowered one hides them under its bar)."""
 
     seed: Seed
     at_gripper: bool
     top_lit: bool
     piece: bool = False
+    raised: bool = False
+
+    @property
+    def held_up(self) -> bool:
+        """Whether the seed is held up in a gripper: at one raised, its top not lit."""
+        return self.at_gripper and self.raised and not self.top_lit
 
 
 def _hsv(image: np.ndarray):
@@ -126,13 +139,17 @@ def seed_pixels(hue: np.ndarray, saturation: np.ndarray, value: np.ndarray) -> n
             & (value >= SEED_MIN_VALUE))
 
 
+def finger_pixels(hue: np.ndarray, saturation: np.ndarray, value: np.ndarray) -> np.ndarray:
+    """The robots' fingers (dark red), from the pixels' hue (degrees), saturation and value."""
+    return (((hue <= PAD_HUE_DEG) | (hue >= 360 - PAD_HUE_DEG)) & (saturation >= PAD_MIN_SATURATION)
+            & (value >= 0.1) & (value <= 0.75))
+
+
 def gripper_pixels(hue: np.ndarray, saturation: np.ndarray, value: np.ndarray) -> np.ndarray:
     """The robots' grippers, from the pixels' hue (degrees), saturation and value: the fingers (dark red) and
     the arm (anodised blue)."""
-    fingers = (((hue <= PAD_HUE_DEG) | (hue >= 360 - PAD_HUE_DEG)) & (saturation >= PAD_MIN_SATURATION)
-               & (value >= 0.1) & (value <= 0.75))
     arm = (hue >= ARM_HUE_DEG[0]) & (hue <= ARM_HUE_DEG[1]) & (saturation >= ARM_MIN_SATURATION) & (value >= 0.15)
-    return fingers | arm
+    return finger_pixels(hue, saturation, value) | arm
 
 
 def touching(mask: np.ndarray) -> np.ndarray:
@@ -171,12 +188,14 @@ def find_seeds(image: np.ndarray, projection, half_side: float, seed_radius: flo
 def detect_seeds(image: np.ndarray, projection, half_side: float, seed_radius: float = 0.008
                  ) -> list[Sighting]:
     """Every seed a top view shows (``find_seeds``' arguments), with what the picture tells of it: whether
-    it touches a gripper, whether its top shows lit, whether only a piece of it shows (``Sighting``)."""
+    it touches a gripper, whether its top shows lit, whether only a piece of it shows, whether its gripper is
+    raised (``Sighting``)."""
     import cv2
 
     height, width = image.shape[:2]
     hue, saturation, value = _hsv(image)
     wood = seed_pixels(hue, saturation, value) & arena_pixels((height, width), projection, half_side)
+    fingers = finger_pixels(hue, saturation, value)
     near_gripper = touching(gripper_pixels(hue, saturation, value))
     radius_px = _radius_px(projection, seed_radius)
     count, blobs, stats, _ = cv2.connectedComponentsWithStats(wood.astype(np.uint8), connectivity=8)
@@ -205,7 +224,8 @@ def detect_seeds(image: np.ndarray, projection, half_side: float, seed_radius: f
             top_lit = np.mean(bright[region]) >= TOP_LIT_SHARE
             point = projection.to_plane(np.array([[u, v]]), LYING_TOP if lying else STANDING_TOP)[0]
             seed = Seed(float(point[0]), float(point[1]), bool(lying), (float(u), float(v)))
-            found.append(Sighting(seed, bool(at_gripper), bool(top_lit)))
+            raised = bool(at_gripper) and _raised(fingers, (u, v), radius_px)
+            found.append(Sighting(seed, bool(at_gripper), bool(top_lit), raised=raised))
     lit = [piece.bright >= TOP_LIT_SHARE * piece.pixels for piece in pieces]
     for top_lit in (True, False):  # a seed's top cut in two by an arm; its shaded side is no part of its top
         for piece in _joined([p for p, is_lit in zip(pieces, lit) if is_lit == top_lit], 2 * radius_px):
@@ -213,7 +233,7 @@ def detect_seeds(image: np.ndarray, projection, half_side: float, seed_radius: f
                 u, v = piece.centroid
                 point = projection.to_plane(np.array([[u, v]]), STANDING_TOP)[0]
                 seed = Seed(float(point[0]), float(point[1]), False, (float(u), float(v)))
-                found.append(Sighting(seed, True, top_lit, piece=True))
+                found.append(Sighting(seed, True, top_lit, piece=True, raised=_raised(fingers, (u, v), radius_px)))
     return found
 
 
@@ -243,6 +263,15 @@ def _joined(pieces: list[_Piece], reach: float) -> list[_Piece]:
         i, j = pair
         a, b = joined[i], joined.pop(j)
         joined[i] = _Piece(a.pixels + b.pixels, a.u + b.u, a.v + b.v, a.bright + b.bright)
+
+
+def _raised(fingers: np.ndarray, pixel: tuple[float, float], radius_px: float) -> bool:
+    """Whether the gripper at a seed seen at ``pixel`` is raised: ``RAISED_FINGERS`` of a seed's disc of
+    finger pixels (mask ``fingers``) in the square ``RAISED_REACH`` radii about it, each way."""
+    reach = int(RAISED_REACH * radius_px)
+    u, v = int(pixel[0]), int(pixel[1])
+    window = fingers[max(0, v - reach):v + reach, max(0, u - reach):u + reach]
+    return bool(np.count_nonzero(window) >= RAISED_FINGERS * math.pi * radius_px ** 2)
 
 
 def _radius_px(projection, seed_radius: float) -> float:
@@ -331,6 +360,7 @@ def measure(image: np.ndarray, projection, half_side: float, distance: float = D
 FOLLOW = 2.0  # seed radii: a seed seen this near where one was last seen is that one
 STILL = 1.0  # seed radii: a seed at a gripper this near where one lay still lies there, in a grasp or under an arm
 SAME_PLACE = 1.5  # seed radii: no two seeds on the floor have their centres this near (two a seed's radius apart)
+SAME_SEED_SHADED = 2.0  # seed radii: a shaded sighting at a lowered gripper this near a seed counted is part of it
 FLOOR_TOLERANCE = 20  # levels of 255 in each channel from the floor's colour: a pixel that shows bare floor
 EMPTY_SHARE = 0.5  # of a seed's disc showing bare floor where a seed was last seen: it is gone from there
 
@@ -338,15 +368,19 @@ EMPTY_SHARE = 0.5  # of a seed's disc showing bare floor where a seed was last s
 class SeedTracker:
     """Seeds followed across the frames of one arena, as an experimenter watching a video counts them.
 
-    In each frame the seeds on the floor are those seen clear of any gripper, and those at a gripper whose
-    top shows lit from above (standing on the floor in a grasp, or just set down under an arm), a piece of
-    one included; two sightings in the same place (``SAME_PLACE``) are one seed. A seed counted in the last
-    frame is followed to this one: the seed seen nearest where it was (within ``FOLLOW`` radii) is the same
-    one. A seed not seen again is still counted where it was last seen while something covers that place (a
-    robot's body or arm); it is dropped when the place is seen empty (at least ``EMPTY_SHARE`` of its disc
-    shows the floor's colour: taken away, or pushed from there), when a seed seen in this frame stands in its
-    place, or when it is seen carried: a seed at a gripper whose top is not lit counts only where a seed lay
-    (within ``STILL`` radii), for a robot that tilts one in its grasp, and one seen anywhere else is held up.
+    In each frame the seeds on the floor are all those seen but the ones held up (``Sighting.held_up``: at a
+    raised gripper, the top not lit), a piece of one included: those clear of any gripper, those at a
+    gripper whose top shows lit from above (standing in a grasp, or just set down under an arm), and those
+    at a lowered gripper whose top the bar shades (in the grasp before a lift, or set down with the fingers
+    still shut). Two sightings in the same place (``SAME_PLACE``; ``SAME_SEED_SHADED`` for a shaded one,
+    which may be the shaded half of a top the bar cuts in two) are one seed, the one clear of any gripper
+    kept first. A seed counted in the last frame is followed to this one: the seed seen nearest where it
+    was (within ``FOLLOW`` radii) is the same one. A seed not seen again is still counted where it was last
+    seen while something covers that place (a robot's body or arm); it is dropped when the place is seen
+    empty (at least ``EMPTY_SHARE`` of its disc shows the floor's colour: taken away, or pushed from there),
+    when a seed seen in this frame stands in its place, or when it is seen carried: a seed held up counts
+    only where a seed lay (within ``STILL`` radii), for a robot that tilts one in its grasp, and one seen
+    anywhere else is carried.
 
     Given how many seeds the arena holds (``seeds``, as the experimenter who laid them out knows), it never
     counts more on the floor and carried than that: where it would, the seeds remembered nearest a seed seen
@@ -372,10 +406,13 @@ class SeedTracker:
         found = detect_seeds(image, projection, self.half_side, self.seed_radius)
         same_place = SAME_PLACE * self.seed_radius
         on_floor: list[Seed] = []
-        for sighting in sorted(found, key=lambda s: s.piece):  # a whole seed before a piece of one
-            if (not sighting.at_gripper or sighting.top_lit) and _clear_of(sighting.seed, on_floor, same_place):
+        # a seed clear of any gripper first, then one at a gripper, then a piece: the surer sighting keeps its place
+        for sighting in sorted(found, key=lambda s: (s.piece, s.at_gripper)):
+            shaded = sighting.at_gripper and not sighting.top_lit  # not held up: at a lowered gripper, under its bar
+            gap = SAME_SEED_SHADED * self.seed_radius if shaded else same_place
+            if not sighting.held_up and _clear_of(sighting.seed, on_floor, gap):
                 on_floor.append(sighting.seed)
-        held = [s.seed for s in found if s.at_gripper and not s.top_lit and not s.piece]  # a dark piece tells nothing
+        held = [s.seed for s in found if s.held_up and not s.piece]  # a piece of a seed held up tells nothing
         lost = _unpaired(self.seeds, on_floor, FOLLOW * self.seed_radius)
         pairs = _pairs(lost, held, STILL * self.seed_radius)
         still = [lost[i] for i, _ in pairs]

@@ -262,23 +262,38 @@ def test_a_seed_just_set_down_under_the_arm_is_counted_by_its_lit_top():
         camera.close()
 
 
+PLAN = vision.PlanScale(metres_per_pixel=0.001, centre_pixel=(400.0, 300.0))  # a photograph, 1 mm a pixel
+
+
+def pixel(x, y):
+    """Where ``PLAN`` shows the point (x, y) of the floor, as whole pixels."""
+    u, v = PLAN.project(np.array([[x, y, 0.0]]))[0]
+    return int(round(u)), int(round(v))
+
+
+def held_up(image, x, fingers=True):
+    """Draws into ``image`` a seed at (``x``, 0) at a gripper, its shaded side up, under an arm; with
+    ``fingers``, the arm is raised and shows its fingers' faces along the seed."""
+    import cv2
+
+    cv2.rectangle(image, pixel(x + 0.006, 0.012), pixel(x + 0.010, -0.012), (40, 70, 160), -1)  # the arm's bar
+    cv2.circle(image, pixel(x, 0.0), 8, (150, 110, 60), -1)  # the seed's shaded side
+    if fingers:
+        for side in (-1, 1):  # dark red, 3 mm wide, along the seed
+            cv2.rectangle(image, pixel(x - 0.008, side * 0.009), pixel(x + 0.005, side * 0.012), (128, 26, 23), -1)
+
+
 @pytest.mark.parametrize("known", [None, 1])
 def test_a_tracker_told_the_number_of_seeds_drops_the_place_of_one_seen_carried(known):
     import cv2
 
-    scale = vision.PlanScale(metres_per_pixel=0.001, centre_pixel=(400.0, 300.0))
-
-    def pixel(x, y):
-        u, v = scale.project(np.array([[x, y, 0.0]]))[0]
-        return int(round(u)), int(round(v))
-
+    scale = PLAN
     floor = np.full((600, 800, 3), 140, np.uint8)
     before = floor.copy()
     cv2.circle(before, pixel(0.0, 0.0), 8, (230, 180, 110), -1)  # a seed standing in the open, its top lit
     after = floor.copy()
     cv2.circle(after, pixel(0.0, 0.0), 28, (90, 90, 95), -1)  # a robot's body over where it lay
-    cv2.rectangle(after, pixel(0.1, 0.012), pixel(0.104, -0.012), (40, 70, 160), -1)  # an arm elsewhere...
-    cv2.circle(after, pixel(0.094, 0.0), 8, (150, 110, 60), -1)  # ...holding a seed up: its shaded side
+    held_up(after, 0.094)  # and a seed held up elsewhere
     tracker = vision.SeedTracker(half_side=0.29, seeds=known)
     assert len(tracker.update(before, scale).seeds) == 1
     seen = tracker.update(after, scale)
@@ -303,3 +318,15 @@ def test_the_two_pieces_an_arm_leaves_of_a_seed_set_down_under_it_are_one_seed()
     seen = vision.SeedTracker(half_side=0.29).update(image, scale)
     assert len(seen.seeds) == 1
     assert abs(seen.seeds[0].x) < 0.002 and abs(seen.seeds[0].y) < 0.002
+
+
+@pytest.mark.parametrize("raised", [True, False])
+def test_a_shaded_seed_at_a_gripper_is_held_up_when_the_arm_is_raised_and_on_the_floor_when_not(raised):
+    scale = PLAN
+    image = np.full((600, 800, 3), 140, np.uint8)
+    held_up(image, 0.1, fingers=raised)  # never seen before: no place where it lay to go by
+    [sighting] = vision.detect_seeds(image, scale, half_side=0.29)
+    assert sighting.at_gripper and not sighting.top_lit and sighting.raised == raised
+    assert len(vision.measure(image, scale, half_side=0.29).seeds) == 0  # a picture alone leaves it out
+    seen = vision.SeedTracker(half_side=0.29).update(image, scale)
+    assert len(seen.seeds) == (0 if raised else 1) and seen.in_grippers == (1 if raised else 0)
