@@ -360,6 +360,7 @@ def measure(image: np.ndarray, projection, half_side: float, distance: float = D
 FOLLOW = 2.0  # seed radii: a seed seen this near where one was last seen is that one
 STILL = 1.0  # seed radii: a seed at a gripper this near where one lay still lies there, in a grasp or under an arm
 SAME_PLACE = 1.5  # seed radii: no two seeds on the floor have their centres this near (two a seed's radius apart)
+IN_ITS_PLACE = 1.0  # seed radii: a seed seen with its centre this near where one was last seen covers that place
 SAME_SEED_SHADED = 2.0  # seed radii: a shaded sighting at a lowered gripper this near a seed counted is part of it
 FLOOR_TOLERANCE = 20  # levels of 255 in each channel from the floor's colour: a pixel that shows bare floor
 EMPTY_SHARE = 0.5  # of a seed's disc showing bare floor where a seed was last seen: it is gone from there
@@ -378,9 +379,10 @@ class SeedTracker:
     was (within ``FOLLOW`` radii) is the same one. A seed not seen again is still counted where it was last
     seen while something covers that place (a robot's body or arm); it is dropped when the place is seen
     empty (at least ``EMPTY_SHARE`` of its disc shows the floor's colour: taken away, or pushed from there),
-    when a seed seen in this frame stands in its place, or when it is seen carried: a seed held up counts
-    only where a seed lay (within ``STILL`` radii), for a robot that tilts one in its grasp, and one seen
-    anywhere else is carried.
+    when a seed seen in this frame stands in its place (its centre within ``IN_ITS_PLACE`` radii: one seen
+    beside the place leaves it covered), or when it is seen carried: a seed held up counts only where a seed
+    lay (within ``STILL`` radii), for a robot that tilts one in its grasp, and one seen anywhere else is
+    carried.
 
     Given how many seeds the arena holds (``seeds``, as the experimenter who laid them out knows), it never
     counts more on the floor and carried than that: where it would, the seeds remembered nearest a seed seen
@@ -420,7 +422,7 @@ class SeedTracker:
         held = [seed for j, seed in enumerate(held) if j not in {j for _, j in pairs}]
         seen = on_floor + still
         remembered = [seed for seed, gone in zip(unseen, self._seen_empty(image, projection, unseen))
-                      if not gone and _clear_of(seed, seen, same_place)]
+                      if not gone and _clear_of(seed, seen, IN_ITS_PLACE * self.seed_radius)]
         excess = 0 if self.total is None else len(seen) + len(remembered) + len(held) - self.total
         if excess > 0:
             remembered.sort(key=lambda seed: min((math.hypot(seed.x - h.x, seed.y - h.y) for h in held),
