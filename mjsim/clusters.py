@@ -90,6 +90,16 @@ def seed_tilts(world) -> np.ndarray:
     return np.degrees(portable.arccos(np.clip(np.abs(axis_z), 0.0, 1.0)))
 
 
+def recorded_seed_centres(qpos: np.ndarray, columns, offsets: np.ndarray) -> np.ndarray:
+    """(T, seeds, 3) the seeds' geom centres from recorded ``qpos`` (T, nq), as ``seed_centres`` finds them in
+    a world: each seed's free joint at ``columns`` (x, y, z, then its quaternion w, x, y, z), its geom at
+    ``offsets`` (seeds, 3) in its body."""
+    joints = qpos[:, np.add.outer(columns, np.arange(7))]
+    w, u = joints[..., 3:4], joints[..., 4:7]
+    twice = 2 * np.cross(u, offsets)
+    return joints[..., :3] + offsets + w * twice + np.cross(u, twice)
+
+
 def held_up(centres: np.ndarray) -> np.ndarray:
     """For each seed centre (n, 3): whether it is carried, more than ``CARRIED_HEIGHT`` above the floor."""
     return centres[:, 2] > CARRIED_HEIGHT

@@ -145,11 +145,9 @@ def finger_pixels(hue: np.ndarray, saturation: np.ndarray, value: np.ndarray) ->
             & (value >= 0.1) & (value <= 0.75))
 
 
-def gripper_pixels(hue: np.ndarray, saturation: np.ndarray, value: np.ndarray) -> np.ndarray:
-    """The robots' grippers, from the pixels' hue (degrees), saturation and value: the fingers (dark red) and
-    the arm (anodised blue)."""
-    arm = (hue >= ARM_HUE_DEG[0]) & (hue <= ARM_HUE_DEG[1]) & (saturation >= ARM_MIN_SATURATION) & (value >= 0.15)
-    return finger_pixels(hue, saturation, value) | arm
+def arm_pixels(hue: np.ndarray, saturation: np.ndarray, value: np.ndarray) -> np.ndarray:
+    """The robots' gripper arms (anodised blue), from the pixels' hue (degrees), saturation and value."""
+    return (hue >= ARM_HUE_DEG[0]) & (hue <= ARM_HUE_DEG[1]) & (saturation >= ARM_MIN_SATURATION) & (value >= 0.15)
 
 
 def touching(mask: np.ndarray) -> np.ndarray:
@@ -196,7 +194,7 @@ def detect_seeds(image: np.ndarray, projection, half_side: float, seed_radius: f
     hue, saturation, value = _hsv(image)
     wood = seed_pixels(hue, saturation, value) & arena_pixels((height, width), projection, half_side)
     fingers = finger_pixels(hue, saturation, value)
-    near_gripper = touching(gripper_pixels(hue, saturation, value))
+    near_gripper = touching(fingers | arm_pixels(hue, saturation, value))
     radius_px = _radius_px(projection, seed_radius)
     count, blobs, stats, _ = cv2.connectedComponentsWithStats(wood.astype(np.uint8), connectivity=8)
     disc = math.pi * radius_px ** 2

@@ -164,8 +164,8 @@ def test_a_3d_run_folder_tells_its_time_budget_and_its_encounters_by_size(tmp_pa
 def test_seed_centres_from_recorded_qpos_are_mujocos_geom_centres():
     import mujoco
 
-    from experiments.runner.macro import seed_centres
     from experiments.runner.replication import replication_world
+    from mjsim.clusters import recorded_seed_centres
 
     world, _, _ = replication_world(Experiment(robots=1, seeds=4).validated(), 0)
     model, data = world.model, world.data
@@ -175,7 +175,7 @@ def test_seed_centres_from_recorded_qpos_are_mujocos_geom_centres():
         q = rng.normal(size=4)
         data.qpos[c + 3:c + 7] = q / np.linalg.norm(q)
     mujoco.mj_forward(model, data)
-    centres = seed_centres(data.qpos[None], columns, model.geom_pos[world.seed_geom_ids])
+    centres = recorded_seed_centres(data.qpos[None], columns, model.geom_pos[world.seed_geom_ids])
     assert np.allclose(centres[0], data.geom_xpos[world.seed_geom_ids], atol=1e-12)
 
 

@@ -287,7 +287,6 @@ def held_up(image, x, fingers=True):
 def test_a_tracker_told_the_number_of_seeds_drops_the_place_of_one_seen_carried(known):
     import cv2
 
-    scale = PLAN
     floor = np.full((600, 800, 3), 140, np.uint8)
     before = floor.copy()
     cv2.circle(before, pixel(0.0, 0.0), 8, (230, 180, 110), -1)  # a seed standing in the open, its top lit
@@ -295,8 +294,8 @@ def test_a_tracker_told_the_number_of_seeds_drops_the_place_of_one_seen_carried(
     cv2.circle(after, pixel(0.0, 0.0), 28, (90, 90, 95), -1)  # a robot's body over where it lay
     held_up(after, 0.094)  # and a seed held up elsewhere
     tracker = vision.SeedTracker(half_side=0.29, seeds=known)
-    assert len(tracker.update(before, scale).seeds) == 1
-    seen = tracker.update(after, scale)
+    assert len(tracker.update(before, PLAN).seeds) == 1
+    seen = tracker.update(after, PLAN)
     assert seen.in_grippers == 1
     assert len(seen.seeds) == (1 if known is None else 0)  # remembered under the robot, unless that makes two
 
@@ -310,23 +309,21 @@ def test_a_tracker_refuses_a_number_of_seeds_that_is_none(seeds):
 def test_the_two_pieces_an_arm_leaves_of_a_seed_set_down_under_it_are_one_seed():
     import cv2
 
-    scale = vision.PlanScale(metres_per_pixel=0.001, centre_pixel=(400.0, 300.0))
     image = np.full((600, 800, 3), 140, np.uint8)
     cv2.circle(image, (400, 300), 8, (230, 180, 110), -1)  # a standing seed, its top lit...
     image[270:330, 395:406] = (40, 70, 160)  # ...under an arm 11 mm wide: two slivers, each too small alone
-    assert len(vision.measure(image, scale, half_side=0.29).seeds) == 0  # at a gripper: a picture alone leaves it
-    seen = vision.SeedTracker(half_side=0.29).update(image, scale)
+    assert len(vision.measure(image, PLAN, half_side=0.29).seeds) == 0  # at a gripper: a picture alone leaves it
+    seen = vision.SeedTracker(half_side=0.29).update(image, PLAN)
     assert len(seen.seeds) == 1
     assert abs(seen.seeds[0].x) < 0.002 and abs(seen.seeds[0].y) < 0.002
 
 
 @pytest.mark.parametrize("raised", [True, False])
 def test_a_shaded_seed_at_a_gripper_is_held_up_when_the_arm_is_raised_and_on_the_floor_when_not(raised):
-    scale = PLAN
     image = np.full((600, 800, 3), 140, np.uint8)
     held_up(image, 0.1, fingers=raised)  # never seen before: no place where it lay to go by
-    [sighting] = vision.detect_seeds(image, scale, half_side=0.29)
+    [sighting] = vision.detect_seeds(image, PLAN, half_side=0.29)
     assert sighting.at_gripper and not sighting.top_lit and sighting.raised == raised
-    assert len(vision.measure(image, scale, half_side=0.29).seeds) == 0  # a picture alone leaves it out
-    seen = vision.SeedTracker(half_side=0.29).update(image, scale)
+    assert len(vision.measure(image, PLAN, half_side=0.29).seeds) == 0  # a picture alone leaves it out
+    seen = vision.SeedTracker(half_side=0.29).update(image, PLAN)
     assert len(seen.seeds) == (0 if raised else 1) and seen.in_grippers == (1 if raised else 0)

@@ -381,11 +381,9 @@ def encounter_budget(source: RunFolder, experiment: Experiment, geometry: Geomet
       UserError: for a folder without readable poses.
     """
     from controllers.api import SEARCHING
-    from experiments.records import read_poses
-    from experiments.runner.replication import replication_world
-    from mjsim.clusters import measure
+    from mjsim.clusters import measure, recorded_seed_centres
 
-    world, _, _ = replication_world(experiment, 0)
+    world, recorded = _recorded_poses(source, experiment)
     model = world.model
     columns = [model.jnt_qposadr[model.body_jntadr[b]] for b in world.seed_body_ids]
     encounters = source.table("encounters.csv")
@@ -394,13 +392,12 @@ def encounter_budget(source: RunFolder, experiment: Experiment, geometry: Geomet
     records, searched, handled = 0, 0, 0
     lengths: list[list[float]] = [[], []]
     timed = True
-    for r in source.done_replications():
-        poses = read_poses(source.replication_dir(r) / "poses.npz", experiment.robots, model.nq)
+    for r, poses in recorded:
         step = float(poses.times[1] - poses.times[0]) if len(poses.times) > 1 else 1.0
         rows = np.flatnonzero((encounters["replication"] == r) & (encounters["cluster_size"] >= 1))
         for i in rows:
             found[int(encounters["carrying"][i]), int(encounters["cluster_size"][i])] += 1
-        centres = seed_centres(poses.qpos, columns, model.geom_pos[world.seed_geom_ids])
+        centres = recorded_seed_centres(poses.qpos, columns, model.geom_pos[world.seed_geom_ids])
         for t in range(len(poses.times)):
             labels = measure(centres[t], experiment.cluster_distance).labels
             by_size = np.bincount(np.bincount(labels[labels >= 0]), minlength=sizes)[:sizes]
@@ -429,29 +426,30 @@ def encounter_budget(source: RunFolder, experiment: Experiment, geometry: Geomet
     return out
 
 
-def seed_centres(qpos: np.ndarray, columns, offsets: np.ndarray) -> np.ndarray:
-    """(T, seeds, 3) the seeds' geom centres from recorded ``qpos`` (T, nq): each seed's free joint at
-    ``columns`` (x, y, z, then its quaternion w, x, y, z), its geom at ``offsets`` (seeds, 3) in its body."""
-    joints = qpos[:, np.add.outer(columns, np.arange(7))]
-    w, u = joints[..., 3:4], joints[..., 4:7]
-    twice = 2 * np.cross(u, offsets)
-    return joints[..., :3] + offsets + w * twice + np.cross(u, twice)
+def _recorded_poses(source: RunFolder, experiment: Experiment):
+    """The world of a 3D run folder (its first replication's: every replication's has the same model) and
+    each finished replication's poses as read, (replication, ``PoseRecord``), in turn."""
+    from experiments.records import read_poses
+    from experiments.runner.replication import replication_world
+
+    world, _, _ = replication_world(experiment, 0)
+    nq = world.model.nq
+    return world, ((r, read_poses(source.replication_dir(r) / "poses.npz", experiment.robots, nq))
+                   for r in source.done_replications())
 
 
 def interference_records(source: RunFolder, experiment: Experiment) -> list[interference.Replication]:
     """Each finished replication of a 3D run folder as ``pfsm.interference`` reads it: the robots'
     positions and whether each carries a seed, every second from its poses, with the clusters and the
     seeds on the floor of its time series and its encounters."""
-    from experiments.records import last_at, read_poses
-    from experiments.runner.replication import replication_world
+    from experiments.records import last_at
 
-    world, _, _ = replication_world(experiment, 0)
+    world, recorded = _recorded_poses(source, experiment)
     model = world.model
     columns = [model.jnt_qposadr[model.body_jntadr[b]] for b in world.robot_body_ids]
     series, encounters = source.table("timeseries.csv"), source.table("encounters.csv")
     out = []
-    for r in source.done_replications():
-        poses = read_poses(source.replication_dir(r) / "poses.npz", experiment.robots, model.nq)
+    for r, poses in recorded:
         positions = np.stack([poses.qpos[:, [c, c + 1]] for c in columns], axis=1)
         mine = series["replication"] == r
         times = series["time_s"][mine]
